@@ -100,12 +100,29 @@ def test_connection_sets_of_n_ports(n):
     conn = [e for e in flat.equations if e.kind == "connect"]
     # node of p pins: n-1 potential + 1 flow; node of n pins + ground: n potential + 1 flow
     assert len(conn) == (n - 1 + 1) + (n + 1)
+    # the residuals are linear: their coefficient rows must span exactly the Modelica
+    # connection equations (equal potentials, zero flow sum) of both nodes
     f, eqs = residual_fn(flat, ("connect",))
-    x = values(flat)
     idx = {v.name: i for i, v in enumerate(flat.variables)}
-    got = np.asarray(f(x, np.ones(len(flat.parameters)), 0.0)).ravel()
-    flow_sum = sum(x[idx[f"rs[{k}].p.i"]] for k in range(n))
-    assert np.isclose(got, flow_sum).any()
+    nx, pars = len(flat.variables), np.ones(len(flat.parameters))
+    zero = np.asarray(f(np.zeros(nx), pars, 0.0)).ravel()
+    assert np.allclose(zero, 0.0)
+    got = np.column_stack([np.asarray(f(np.eye(nx)[i], pars, 0.0)).ravel()
+                           for i in range(nx)])
+
+    def unit(*terms):
+        r = np.zeros(nx)
+        for name, c in terms:
+            r[idx[name]] += c
+        return r
+
+    expected = [unit(("rs[0].p.v", 1), (f"rs[{k}].p.v", -1)) for k in range(1, n)]
+    expected.append(unit(*[(f"rs[{k}].p.i", 1) for k in range(n)]))
+    expected += [unit(("g.p.v", 1), (f"rs[{k}].n.v", -1)) for k in range(n)]
+    expected.append(unit(("g.p.i", 1), *[(f"rs[{k}].n.i", 1) for k in range(n)]))
+    E = np.array(expected)
+    rank = np.linalg.matrix_rank
+    assert rank(got) == rank(E) == len(conn) == rank(np.vstack([got, E]))
 
 
 def test_unconnected_flow_is_zero():
