@@ -12,46 +12,7 @@ from pathlib import Path
 import numpy as np
 
 import acausal as ac
-from acausal import Model, Parameter, Variable, connect, der
-from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Inductor, Resistor
-
-
-class Pendulum(Model):
-    """Point mass on a rigid massless rod, in Cartesian coordinates (index 3)."""
-
-    L = Parameter(1.0, unit="m")
-    m = Parameter(1.0, unit="kg")
-    g = Parameter(9.81, unit="m/s2")
-    x = Variable(start=0.3, fixed=True, unit="m")
-    y = Variable(start=-0.95, unit="m")
-    vx = Variable(start=0.0, fixed=True, unit="m/s")
-    vy = Variable(unit="m/s")
-    F = Variable(unit="N/m")
-
-    def equations(self):
-        yield der(self.x) == self.vx
-        yield der(self.y) == self.vy
-        yield self.m * der(self.vx) == -self.F * self.x
-        yield self.m * der(self.vy) == -self.F * self.y - self.m * self.g
-        yield self.x ** 2 + self.y ** 2 == self.L ** 2
-
-
-class RLC(Model):
-    """Series RLC circuit driven by a constant voltage."""
-
-    src = ConstantVoltage(V=1.0)
-    r = Resistor(R=0.5)
-    l = Inductor(L=1.0)  # noqa: E741
-    c = Capacitor(C=1.0)
-    g = Ground()
-
-    def equations(self):
-        connect(self.src.p, self.r.p)
-        connect(self.r.n, self.l.p)
-        connect(self.l.n, self.c.p)
-        connect(self.c.n, self.g.p)
-        connect(self.src.n, self.g.p)
-        return []
+from acausal.library.examples import RLC, Pendulum
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,6 +23,7 @@ import acausal as ac
 from acausal import Model, Parameter, Variable, connect, der, inStream
 from acausal.connectors import FluidPort
 from acausal.library.electrical import Capacitor, Ground, Inductor, Resistor, SineVoltage
+from acausal.library.examples import Pendulum
 from acausal.library.signals import FirstOrder, Gain
 from acausal.library.thermal import (
     FixedHeatFlow,
@@ -48,26 +49,6 @@ class RLC(Model):
         connect(self.l.n, self.c.p)
         connect(self.c.n, self.g.p)
         connect(self.src.n, self.g.p)
-
-
-class Pendulum(Model):
-    """Index-3 Cartesian pendulum."""
-
-    L = Parameter(1.0)
-    m = Parameter(1.0)
-    g = Parameter(9.81)
-    x = Variable(start=0.6)
-    y = Variable(start=-0.8)
-    vx = Variable(start=0.3)
-    vy = Variable(start=0.225)
-    F = Variable(start=10.0)
-
-    def equations(self):
-        yield der(self.x) == self.vx
-        yield der(self.y) == self.vy
-        yield self.m * der(self.vx) == -self.F * self.x
-        yield self.m * der(self.vy) == -self.F * self.y - self.m * self.g
-        yield self.x ** 2 + self.y ** 2 == self.L ** 2
 
 
 class ThermalNetwork(Model):

@@ -13,33 +13,12 @@ from acausal.compiler.solve import INVERTIBLE, invert
 from acausal.errors import StructurallySingularError
 from acausal.library.electrical import (
     Capacitor,
-    ConstantVoltage,
     Ground,
-    Inductor,
     Resistor,
     SineVoltage,
 )
+from acausal.library.examples import RLC, Pendulum
 from acausal.library.translational import Damper, Fixed, Mass, Spring  # noqa: F401
-
-
-class Pendulum(Model):
-    """Index-3 Cartesian pendulum, first-order form."""
-
-    L = Parameter(1.0)
-    m = Parameter(1.0)
-    g = Parameter(9.81)
-    x = Variable(start=0.6)
-    y = Variable(start=-0.8)
-    vx = Variable()
-    vy = Variable()
-    F = Variable()
-
-    def equations(self):
-        yield der(self.x) == self.vx
-        yield der(self.y) == self.vy
-        yield self.m * der(self.vx) == -self.F * self.x
-        yield self.m * der(self.vy) == -self.F * self.y - self.m * self.g
-        yield self.x ** 2 + self.y ** 2 == self.L ** 2
 
 
 class Pendulum2(Model):
@@ -174,22 +153,6 @@ def test_capacitor_loop_loses_one_state():
     m = ac.compile(CapLoop)
     assert m.statistics.states == 2
     assert m.statistics.dummy_derivatives
-
-
-class RLC(Model):
-    src = ConstantVoltage(V=1.0)
-    r = Resistor(R=1.0)
-    l = Inductor(L=1.0)
-    c = Capacitor(C=1.0)
-    g = Ground()
-
-    def equations(self):
-        connect(self.src.p, self.r.p)
-        connect(self.r.n, self.l.p)
-        connect(self.l.n, self.c.p)
-        connect(self.c.n, self.g.p)
-        connect(self.src.n, self.g.p)
-        return []
 
 
 def test_rlc_and_chain_states_and_no_loops():

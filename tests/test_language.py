@@ -17,7 +17,8 @@ from acausal.errors import (
     PartialModelError,
     UnknownNameError,
 )
-from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Resistor
+from acausal.library.electrical import Ground, Resistor
+from acausal.library.examples import RC
 from acausal.library.thermal import FixedTemperature, HeatCapacitor, ThermalConductor
 from acausal.library.translational import Fixed, Mass, Spring
 
@@ -38,20 +39,6 @@ def values(flat, **fixed):
         if v.name in fixed:
             x[i] = fixed[v.name]
     return x
-
-
-class RC(Model):
-    src = ConstantVoltage(V=2.0)
-    r = Resistor(R=10.0)
-    c = Capacitor(C=0.1)
-    g = Ground()
-
-    def equations(self):
-        connect(self.src.p, self.r.p)
-        connect(self.r.n, self.c.p)
-        connect(self.c.n, self.g.p)
-        connect(self.src.n, self.g.p)
-        return []
 
 
 def test_rc_flattening_counts_and_names():

@@ -9,37 +9,9 @@ import pytest
 
 import acausal as ac
 from acausal import Model, connect
-from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Resistor
+from acausal.library.examples import RC
+from acausal.library.examples import MassSpringDamper as MSD
 from acausal.library.thermal import HeatCapacitor, ThermalConductor
-from acausal.library.translational import Damper, Fixed, Mass, Spring
-
-
-class RC(Model):
-    src = ConstantVoltage(V=2.0)
-    r = Resistor(R=10.0)
-    c = Capacitor(C=0.1, v={"start": 0.0, "fixed": True})
-    g = Ground()
-
-    def equations(self):
-        connect(self.src.p, self.r.p)
-        connect(self.r.n, self.c.p)
-        connect(self.c.n, self.g.p)
-        connect(self.src.n, self.g.p)
-        return []
-
-
-class MSD(Model):
-    m = Mass(m=1.0, s={"start": 1.0, "fixed": True}, v={"start": 0.0, "fixed": True})
-    k = Spring(c=4.0)
-    d = Damper(d=0.4)
-    f = Fixed()
-
-    def equations(self):
-        connect(self.f.flange, self.k.flange_a)
-        connect(self.k.flange_b, self.m.flange_a)
-        connect(self.f.flange, self.d.flange_a)
-        connect(self.d.flange_b, self.m.flange_a)
-        return []
 
 
 class TwoMass(Model):

@@ -5,22 +5,10 @@ from __future__ import annotations
 import acausal as ac
 from acausal import Constant, Model, Parameter, StructuralParameter, Variable, connect, der
 from acausal.errors import ParameterError, UnknownNameError
-from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Resistor
+from acausal.library.electrical import Ground, Resistor
+from acausal.library.examples import RC
 
 from . import Case
-
-
-class RC(Model):
-    src = ConstantVoltage(V=2.0)
-    r = Resistor(R=10.0)
-    c = Capacitor(C=0.1, v={"start": 0.0, "fixed": True})
-    g = Ground()
-
-    def equations(self):
-        connect(self.src.p, self.r.p)
-        connect(self.r.n, self.c.p)
-        connect(self.c.n, self.g.p)
-        connect(self.src.n, self.g.p)
 
 
 class Bounded(Model):
