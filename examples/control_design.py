@@ -1,0 +1,910 @@
+"""The control-design workflow of the SRPV paper (Section 4, Figure 10).
+
+One electro-pneumatic SRPV regulates the pressure behind it: inlet reservoir 3 bar → 20 m
+pipe → valve → 20 m pipe → quadratic outlet (5 m/s at 2 bar, i.e. the 0.093 kg/s design
+flow of the oscillation test case's first valve at a 2 bar outlet). The actuator's
+upper-chamber mass flow is an external input (``use_input=True``), the measurements are
+the downstream pressure and the piston position. The script runs the steps of Figure 10:
+
+1. *valve without friction*: ``fric_scale = 0`` (Fs, Fc → the 1 mN floor), ``sigma0 =
+   sigma1 = 0``; the viscous term ``Fv·v`` stays (the paper's option). Without ``sigma0 =
+   0`` the linearization at rest would see the bristle spring, i.e. a stuck piston.
+2. *controller interface*: the input is the constant block ``rate`` (its parameter
+   ``rate.k`` is the linearization input), the outputs are named model variables.
+3. *system model*: simulate the frictionless plant with the input at zero to a steady state.
+4. *linearize* there (:func:`acausal.linearize` → ``control.StateSpace``), drop the bristle
+   state (nothing depends on it without friction), split off the integrator (the upper
+   chamber integrates the input flow) and reduce the stable part by balanced truncation;
+   the orders and the frequency-response fit are printed.
+5. *controller*: LQG with integral action on the pressure error (``control.lqr`` on the
+   reduced model augmented with the integrator, ``control.lqe`` Kalman filter on both
+   measurements).
+6. *test on the detailed frictionless model*: the controller runs inside the acausal model
+   as a :class:`~acausal.library.signals.StateSpace` block; a set-point step gives the
+   settling time and overshoot.
+7. *friction estimator*: the piston force balance (the paper's Eq. 3) solved for the
+   friction from "measured" signals (chamber pressures, line pressures, piston position and
+   its filtered acceleration) against the model's true ``piston.F_fric``.
+8. *friction compensator*: the upper-chamber pressure gets the offset ``−g·F̂_c/A_u``
+   (``F̂_c``: the estimate without its viscous part, ``g = 0.8``), applied as the mass
+   flow ``C_u·dp_c/dt`` through a fast first-order filter (5 ms; ``C_u = V_u/(κ R T)``), on
+   top of the LQG's flow: the loop sees a fifth of the stiction.
+9. *test with friction*: the same set-point step with friction, without and with
+   compensation; peak-to-peak of the downstream pressure and of the piston position over
+   the last ``window`` seconds, side by side (the full form adds a sweep of ``g``).
+
+Result (full form, 10 cells per pipe): 69 states, reduced to 5 (one integrator + 4), fit
+within 10 % up to 10 rad/s; LQG (6 states) settles a 10 kPa step on the detailed
+frictionless model in ≈ 3.3 s without overshoot. With friction the uncompensated loop hunts
+in a stick-slip cycle of ≈ 1.8 kPa and ≈ 0.65 mm peak-to-peak (period ≈ 1 s); the
+estimator follows the model's friction with ≈ 1.3 N RMS error on a ±34 N swing; with
+compensation the valve settles at the set point and the cycle is gone (see
+``metrics.json`` for the numbers of a run).
+
+Run::
+
+    python examples/control_design.py [--out DIR] [--quick]
+
+Writes ``control_design.csv`` (the closed-loop runs), ``metrics.json`` and the PNG figures
+``reduction.png`` (Bode plots of the full and reduced models), ``step_frictionless.png``,
+``friction_estimate.png`` and ``compensation.png`` into ``--out`` (default
+``out/control_design``). ``--quick`` uses 4 cells per pipe instead of 10 and shorter runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+HERE = Path(__file__).resolve().parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+
+import oscillation_test_case as otc  # noqa: E402
+
+import acausal  # noqa: E402
+from acausal import Model, Parameter, StructuralParameter, Variable, connect, der  # noqa: E402
+from acausal.connectors import RealInput, RealOutput  # noqa: E402
+from acausal.core import time as t_sym  # noqa: E402
+from acausal.library import signals  # noqa: E402
+from acausal.math import abs as ac_abs  # noqa: E402
+from acausal.math import max as ac_max  # noqa: E402
+from acausal.math import pi  # noqa: E402
+from components.srpv import (  # noqa: E402
+    Pipe,
+    PressureBoundary,
+    QuadraticOutlet,
+    SelfRegulatingValve,
+    design_set_pressure,
+    laws,
+)
+from components.srpv.actuator import stroke_limits  # noqa: E402
+from components.srpv.medium import Air  # noqa: E402
+from components.srpv.valve import TORQUE_COEFFICIENT  # noqa: E402
+
+# --------------------------------------------------------------------------------------------
+# parameters
+# --------------------------------------------------------------------------------------------
+
+P_IN, P_TARGET = 3e5, 2e5              # inlet reservoir, regulated pressure [Pa]
+ALPHA_DESIGN = 16.9                    # design angle at 0.0934 kg/s [deg] (srpv-physics §3)
+P_UPPER = design_set_pressure(P_TARGET, ALPHA_DESIGN, P_IN - P_TARGET)  # 2.194e5 Pa
+OUTLET_P_NOM, OUTLET_U_NOM = 2e5, 5.0  # outlet: 5 m/s at 2 bar → 0.093 kg/s
+PIPE_LENGTH, PIPE_DIAMETER = 20.0, 0.1
+N_CELLS, N_CELLS_QUICK = 10, 4
+
+VALVE = "valve"
+PISTON = f"{VALVE}.actuator.piston"
+Y_PRESSURE = f"{VALVE}.port_b.p"       # regulated pressure: first downstream cell
+Y_POSITION = f"{PISTON}.s"
+INPUT = "rate.k"                       # mass flow into the upper chamber [kg/s]
+#: The frictionless valve: Fs and Fc times zero (the 1 mN floor of the piston keeps the
+#: LuGre law defined), no bristle stiffness or damping; the viscous term Fv·v stays.
+FRICTIONLESS = {f"{PISTON}.fric_scale": 0.0, f"{PISTON}.sigma0": 0.0, f"{PISTON}.sigma1": 0.0}
+
+# scaling of the controller's signals: u in 0.1 g/s, pressure in kPa, position in mm
+U_SCALE, P_SCALE, S_SCALE = 1e-4, 1e3, 1e-3
+M_FLOW_MAX = 5e-4                      # largest flow of the servo valve [kg/s]
+
+_A_L = math.pi * 0.07**2 / 4.0
+_A_ROD = math.pi * 0.02**2 / 4.0
+_A_U = _A_L - _A_ROD
+
+
+# --------------------------------------------------------------------------------------------
+# the system model
+# --------------------------------------------------------------------------------------------
+
+
+class ValveLine(Model, partial=True):
+    """Inlet 3 bar → pipe ``up`` → electro-pneumatic SRPV ``valve`` → pipe ``down`` → outlet.
+
+    The valve's upper-chamber mass flow comes from ``valve.m_flow_in`` (connected by the
+    subclasses); its sensing line taps the first downstream cell. Initial state: pipes at
+    3 and 2 bar at rest, the valve at the design angle, the lower chamber at the target, the
+    upper chamber at the pressure of the force balance there (:func:`design_set_pressure`).
+
+    Structural parameters
+        ``n_cells`` (10): finite volumes per pipe.
+    """
+
+    n_cells = StructuralParameter(N_CELLS, type=int, description="cells per pipe")
+
+    source = PressureBoundary(p0=P_IN, D=PIPE_DIAMETER)
+    up = Pipe(n=lambda m: m.n_cells, L=PIPE_LENGTH, D=PIPE_DIAMETER, p_start=P_IN)
+    valve = SelfRegulatingValve(actuator_type="electro-pneumatic", use_input=True,
+                                p_target=P_TARGET, alpha_start=ALPHA_DESIGN,
+                                p_lower_start=P_TARGET, p_upper_start=P_UPPER,
+                                body={"D": PIPE_DIAMETER})
+    down = Pipe(n=lambda m: m.n_cells, L=PIPE_LENGTH, D=PIPE_DIAMETER, p_start=P_TARGET)
+    outlet = QuadraticOutlet(p_nom=OUTLET_P_NOM, u_nom=OUTLET_U_NOM, D=PIPE_DIAMETER)
+
+    def equations(self):
+        yield connect(self.source.port, self.up.port_a)
+        yield connect(self.up.port_b, self.valve.port_a)
+        yield connect(self.valve.port_b, self.down.port_a)
+        yield connect(self.down.port_b, self.outlet.port)
+        yield connect(self.down.tap_a, self.valve.sensing)
+
+
+class Plant(ValveLine):
+    """The system model with the external interface: the input flow is ``rate.k`` [kg/s]."""
+
+    rate = signals.Constant(k=0.0)
+
+    def equations(self):
+        yield from super().equations()
+        yield connect(self.rate.y, self.valve.m_flow_in)
+
+
+# --------------------------------------------------------------------------------------------
+# linear model and its reduction
+# --------------------------------------------------------------------------------------------
+
+
+def drop_unused_states(sys: Any) -> tuple[Any, list[str]]:
+    """Remove the states that neither another state's derivative nor an output depends on.
+
+    Without friction the LuGre bristle deflection ``z`` is such a state (``ż = v``, and
+    ``σ0 = 0`` removes it from the force): an unobservable integrator that would otherwise
+    pass for a second plant integrator. Returns the smaller system and the dropped names.
+    """
+    import control
+
+    A, B, C, D = sys.A, sys.B, sys.C, sys.D
+    col_used = np.any(A != 0.0, axis=0) | np.any(C != 0.0, axis=0)
+    off_diag = A.copy()
+    np.fill_diagonal(off_diag, 0.0)
+    unused = ~(np.any(off_diag != 0.0, axis=0) | np.any(C != 0.0, axis=0)) | ~col_used
+    keep = np.nonzero(~unused)[0]
+    names = list(sys.state_labels)
+    red = control.ss(A[np.ix_(keep, keep)], B[keep], C[:, keep], D,
+                     states=[names[i] for i in keep], inputs=sys.input_labels,
+                     outputs=sys.output_labels, name=sys.name)
+    return red, [names[i] for i in np.nonzero(unused)[0]]
+
+
+def scale_system(sys: Any, x_scale: np.ndarray, u_scale: np.ndarray,
+                 y_scale: np.ndarray) -> Any:
+    """The system in scaled signals ``x = Sx·x̃``, ``u = Su·ũ``, ``y = Sy·ỹ`` (same names)."""
+    import control
+
+    sx, su, sy = (np.asarray(v, float) for v in (x_scale, u_scale, y_scale))
+    A = sys.A * sx[None, :] / sx[:, None]
+    B = sys.B * su[None, :] / sx[:, None]
+    C = sys.C * sx[None, :] / sy[:, None]
+    D = sys.D * su[None, :] / sy[:, None]
+    return control.ss(A, B, C, D, states=sys.state_labels, inputs=sys.input_labels,
+                      outputs=sys.output_labels, name=sys.name)
+
+
+def split_marginal(sys: Any, tol: float = 1e-6) -> tuple[Any, Any]:
+    """Additive split ``G = G_stable + G_marginal`` by an ordered Schur form.
+
+    The eigenvalues with ``Re λ < −tol`` go to the stable part (to be reduced by balanced
+    truncation, which needs a stable system), the others (here the integrator of the
+    upper-chamber mass) to the marginal part, which is kept as it is. The coupling block of
+    the Schur form is removed with a Sylvester equation (``T11 X − X T22 = −T12``).
+    """
+    import control
+
+    T, Z, n_s = sla.schur(sys.A, output="real", sort=lambda re, im: re < -tol)
+    T11, T12, T22 = T[:n_s, :n_s], T[:n_s, n_s:], T[n_s:, n_s:]
+    X = sla.solve_sylvester(T11, -T22, -T12)
+    n = T.shape[0]
+    M = np.eye(n)
+    M[:n_s, n_s:] = X
+    V = Z @ M
+    Vinv = np.linalg.solve(V, np.eye(n))
+    A = Vinv @ sys.A @ V
+    B, C = Vinv @ sys.B, sys.C @ V
+    stable = control.ss(A[:n_s, :n_s], B[:n_s], C[:, :n_s], sys.D)
+    marginal = control.ss(A[n_s:, n_s:], B[n_s:], C[:, n_s:], np.zeros_like(sys.D))
+    return stable, marginal
+
+
+def _psd_factor(M: np.ndarray) -> np.ndarray:
+    """A factor ``F`` with ``F Fᵀ = M`` for a symmetric positive semi-definite ``M``."""
+    w, U = np.linalg.eigh(0.5 * (M + M.T))
+    return U * np.sqrt(np.clip(w, 0.0, None))[None, :]
+
+
+def balanced_truncation(sys: Any, order: int) -> tuple[Any, np.ndarray]:
+    """Balanced truncation of a stable system to ``order`` states (square-root method).
+
+    The Gramians solve ``A P + P Aᵀ + B Bᵀ = 0`` and ``Aᵀ Q + Q A + Cᵀ C = 0``; with
+    ``P = S Sᵀ``, ``Q = R Rᵀ`` and the SVD ``Rᵀ S = U Σ Vᵀ`` the projections are
+    ``T = S V₁ Σ₁^{-1/2}`` and ``W = R U₁ Σ₁^{-1/2}`` (Laub et al. 1987; the error bound is
+    twice the sum of the discarded Hankel singular values). Returns the reduced system and
+    all Hankel singular values.
+    """
+    import control
+
+    A, B, C = sys.A, sys.B, sys.C
+    P = sla.solve_continuous_lyapunov(A, -B @ B.T)
+    Q = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
+    S, R = _psd_factor(P), _psd_factor(Q)
+    U, hsv, Vt = np.linalg.svd(R.T @ S)
+    r = min(order, int(np.sum(hsv > 1e-14 * hsv[0])))
+    w = 1.0 / np.sqrt(hsv[:r])
+    T = S @ Vt[:r].T * w[None, :]
+    W = R @ U[:, :r] * w[None, :]
+    return control.ss(W.T @ A @ T, W.T @ B, C @ T, sys.D), hsv
+
+
+def append_systems(a: Any, b: Any) -> Any:
+    """The parallel connection ``a + b`` with the states of ``a`` first (block diagonal)."""
+    import control
+
+    A = sla.block_diag(a.A, b.A)
+    return control.ss(A, np.vstack([a.B, b.B]), np.hstack([a.C, b.C]), a.D + b.D)
+
+
+@dataclass
+class Reduction:
+    """The linear models of step 4 and how well the reduced one fits."""
+
+    full_order: int
+    dropped_states: list[str]
+    marginal_order: int
+    stable_order: int
+    reduced_order: int
+    hankel: list[float]
+    integrator_gain: list[float]   # lim s·G(s), s → 0: per output, scaled units per unit u
+    poles_full_max_real: float
+    fit_error: float               # max over frequency of |G − G_r| / max |G| (each output)
+    omega: tuple[float, float]
+
+
+def reduce_model(sys: Any, x_op: np.ndarray, order: int,
+                 omega: tuple[float, float] = (1e-2, 1e2)) -> tuple[Any, Any, Reduction]:
+    """Steps of the low-order model: drop unused states, scale, split, truncate, compare.
+
+    ``sys`` is the linearization with one input (the flow) and the outputs pressure and
+    position. Returns the scaled full model, the reduced model (marginal part first, in
+    the same scaled units: ``u`` in ``U_SCALE``, pressure in ``P_SCALE``, position in
+    ``S_SCALE``) and a :class:`Reduction` summary.
+    """
+    full = sys
+    small, dropped = drop_unused_states(sys)
+    idx = [list(full.state_labels).index(n) for n in small.state_labels]
+    xs = np.maximum(np.abs(np.asarray(x_op, float)[idx]), 1e-2)
+    scaled = scale_system(small, xs, [U_SCALE], [P_SCALE, S_SCALE])
+    stable, marginal = split_marginal(scaled)
+    red_stable, hsv = balanced_truncation(stable, order)
+    reduced = append_systems(marginal, red_stable)
+    w = np.logspace(np.log10(omega[0]), np.log10(omega[1]), 400)
+    g_full = scaled(1j * w)     # (ny, nu, nw)
+    g_red = reduced(1j * w)
+    err = float(max(np.max(np.abs(g_full[i, 0] - g_red[i, 0])) / np.max(np.abs(g_full[i, 0]))
+                    for i in range(g_full.shape[0])))
+    gain = [float((marginal.C @ np.linalg.pinv(marginal.A) @ marginal.B)[i, 0])
+            if marginal.nstates == 0 else
+            float(np.real(1j * 1e-6 * scaled(1j * 1e-6)[i, 0])) for i in range(2)]
+    summary = Reduction(full_order=full.nstates, dropped_states=dropped,
+                        marginal_order=marginal.nstates, stable_order=stable.nstates,
+                        reduced_order=reduced.nstates, hankel=[float(h) for h in hsv],
+                        integrator_gain=gain,
+                        poles_full_max_real=float(np.max(np.linalg.eigvals(scaled.A).real)),
+                        fit_error=err, omega=omega)
+    return scaled, reduced, summary
+
+
+def choose_order(scaled: Any, x_op: np.ndarray, lin: Any, max_error: float = 0.1,
+                 band: tuple[float, float] = (1e-2, 10.0), max_order: int = 12) -> int:
+    """Smallest order of the stable part whose frequency response stays within
+    ``max_error`` (relative, pointwise, every output) of the full model over ``band``."""
+    w = np.logspace(np.log10(band[0]), np.log10(band[1]), 200)
+    g_full = scaled(1j * w)
+    for order in range(1, max_order + 1):
+        _, red, _ = reduce_model(lin, x_op, order)
+        g_red = red(1j * w)
+        err = max(np.max(np.abs(g_full[i, 0] - g_red[i, 0]) / np.abs(g_full[i, 0]))
+                  for i in range(g_full.shape[0]))
+        if err <= max_error:
+            return order
+    return max_order
+
+
+def band_error(a: Any, b: Any, band: tuple[float, float]) -> list[float]:
+    """Largest pointwise relative difference of the frequency responses per output."""
+    w = np.logspace(np.log10(band[0]), np.log10(band[1]), 200)
+    ga, gb = a(1j * w), b(1j * w)
+    return [float(np.max(np.abs(ga[i, 0] - gb[i, 0]) / np.abs(ga[i, 0])))
+            for i in range(ga.shape[0])]
+
+
+# --------------------------------------------------------------------------------------------
+# LQG controller with integral action
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class LQGDesign:
+    """Weights of the LQG design (scaled units: u in 0.1 g/s, kPa, mm)."""
+
+    q_pressure: float = 1.0       # state weight on the pressure output (kPa)²
+    q_integral: float = 1.0       # weight on the integral of the pressure error (kPa s)²
+    r_input: float = 1.0          # weight on the input (0.1 g/s)²
+    w_input: float = 1.0          # intensity of the input disturbance (Kalman filter)
+    v_pressure: float = 1e-2      # measurement noise of the pressure (kPa)²
+    v_position: float = 1e-4      # measurement noise of the position (mm)²
+
+
+def design_lqg(red: Any, d: LQGDesign) -> tuple[Any, dict]:
+    """LQG controller for the reduced model ``red`` (input u; outputs pressure, position).
+
+    LQR on the model augmented with ``x_I' = r − y_p`` (integral action: zero steady-state
+    error also against input disturbances such as friction), Kalman filter with an input
+    disturbance and noise on both measurements. The controller has the inputs
+    ``(r, y_p, y_s)`` and the output ``u``; its states are the estimate and ``x_I``::
+
+        x̂' = (A − L C) x̂ + B u + L y,   x_I' = r − y_p,   u = −K_x x̂ − K_I x_I
+    """
+    import control
+
+    A, B, C = red.A, red.B, red.C
+    n = A.shape[0]
+    Cp = C[:1]
+    Aa = np.block([[A, np.zeros((n, 1))], [-Cp, np.zeros((1, 1))]])
+    Ba = np.vstack([B, np.zeros((1, 1))])
+    Q = np.zeros((n + 1, n + 1))
+    Q[:n, :n] = d.q_pressure * Cp.T @ Cp
+    Q = 0.5 * (Q + Q.T)
+    Q[n, n] = d.q_integral
+    K, _, cl_poles = control.lqr(Aa, Ba, Q, np.array([[d.r_input]]))
+    Kx, Ki = K[:, :n], K[:, n:]
+    L, _, est_poles = control.lqe(A, B, C, np.array([[d.w_input]]),
+                                  np.diag([d.v_pressure, d.v_position]))
+    Ac = np.block([[A - L @ C - B @ Kx, -B @ Ki], [np.zeros((1, n)), np.zeros((1, 1))]])
+    Bc = np.block([[np.zeros((n, 1)), L], [np.array([[1.0, -1.0, 0.0]])]])
+    Cc = np.hstack([-Kx, -Ki])
+    ctrl = control.ss(Ac, Bc, Cc, np.zeros((1, 3)), inputs=["r", "y_p", "y_s"],
+                      outputs=["u"], name="lqg")
+    info = {"K": K.ravel().tolist(), "L": L.tolist(),
+            "regulator_poles": _pole_list(cl_poles), "estimator_poles": _pole_list(est_poles)}
+    return ctrl, info
+
+
+def _pole_list(poles: np.ndarray) -> list[list[float]]:
+    """Poles as ``[re, im]`` pairs sorted by real part (for printing and JSON)."""
+    return [[float(p.real), float(p.imag)] for p in sorted(np.asarray(poles, complex),
+                                                           key=lambda p: (p.real, p.imag))]
+
+
+def close_loop(plant: Any, ctrl: Any) -> Any:
+    """Linear closed loop of ``plant`` (u → y_p, y_s) and ``ctrl`` (r, y_p, y_s → u): r → y."""
+    import control
+
+    P = control.ss(plant.A, plant.B, plant.C, plant.D, inputs=["u"], outputs=["y_p", "y_s"])
+    return control.interconnect([P, ctrl], inplist=["r"], outlist=["y_p", "y_s", "u"])
+
+
+def step_metrics(t: np.ndarray, y: np.ndarray, t_step: float, y0: float, y1: float,
+                 band: float = 0.05) -> dict[str, float]:
+    """Overshoot and settling time of a step response from ``y0`` to ``y1`` at ``t_step``.
+
+    Overshoot in % of the step; settling time: from the step until ``y`` stays within
+    ``band`` (5 %) of the step around ``y1``; rise time 10 → 90 %.
+    """
+    sel = t >= t_step
+    ts, ys = t[sel] - t_step, y[sel]
+    h = y1 - y0
+    rel = (ys - y0) / h
+    outside = np.nonzero(np.abs(rel - 1.0) > band)[0]
+    settle = float(ts[outside[-1] + 1]) if outside.size and outside[-1] + 1 < ts.size else (
+        math.nan if outside.size else 0.0)
+    i10 = np.argmax(rel >= 0.1)
+    i90 = np.argmax(rel >= 0.9)
+    return {"overshoot_pct": float(100.0 * max(np.max(rel) - 1.0, 0.0)),
+            "settling_time": settle, "rise_time": float(ts[i90] - ts[i10]),
+            "final_error_pct": float(100.0 * (rel[-1] - 1.0))}
+
+
+# --------------------------------------------------------------------------------------------
+# friction estimator and compensator
+# --------------------------------------------------------------------------------------------
+
+
+class FrictionEstimator(Model):
+    """Friction force from the piston force balance (the paper's Eq. 3 solved for it).
+
+    Every other term of Eq. 3 is computed from signals a valve can measure: the chamber
+    pressures ``p_l``, ``p_u`` (pressure forces, ambient on the rod end), the line pressures
+    up- and downstream ``p_a``, ``p_b`` and the piston position ``s`` (aerodynamic joint
+    force ``K(α)·|Δp|·D³·dφ/ds`` through the linkage, α and dφ/ds from the closed-form loop
+    closure; end stops), and the filtered acceleration ``â`` of the position (d'Alembert
+    force of the piston and the disc inertia, ``m_eff = m + J·(dφ/ds)²``)::
+
+        F_raw = p_l A_l − p_u A_u − p_amb A_rod + F_joint + F_es − m_eff·â
+        τ dF/dt = F_raw − F,     F_c = F − Fv·v̂
+
+    ``F_c`` is the estimate without the viscous part (``v̂`` from the same filter), the part
+    that causes stiction. The position filter is a critically damped second-order low-pass
+    of bandwidth ``w_f`` (``v̂``, ``â`` are its derivatives).
+
+    Connectors
+        ``p_l``, ``p_u``, ``p_a``, ``p_b`` [Pa], ``s`` [m]: :class:`RealInput`;
+        ``F``, ``F_c`` [N]: :class:`RealOutput`.
+    States
+        ``s_f``, ``v_f`` (position filter), ``F_f`` (output filter).
+    Parameters
+        Geometry and masses as the actuator's (§3); ``tau`` [s] (0.003), ``w_f`` [rad/s] (200),
+        ``Fv`` [N s/m] (200), ``k_es`` [N/m²] (1e9).
+    """
+
+    A_l = Parameter(_A_L, unit="m2")
+    A_rod = Parameter(_A_ROD, unit="m2")
+    p_amb = Parameter(1e5, unit="Pa")
+    D = Parameter(PIPE_DIAMETER, unit="m")
+    r = Parameter(0.035, unit="m")
+    L = Parameter(0.10, unit="m")
+    m = Parameter(0.5, unit="kg")
+    J = Parameter(4e-4, unit="kg.m2")
+    Fv = Parameter(200.0, unit="N.s/m")
+    k_es = Parameter(1e9, unit="N/m2")
+    s_min = Parameter(stroke_limits()[0], unit="m")
+    s_max = Parameter(stroke_limits()[1], unit="m")
+    tau = Parameter(0.003, unit="s", min=0.0)
+    w_f = Parameter(200.0, unit="rad/s", min=0.0)
+
+    p_l = RealInput()
+    p_u = RealInput()
+    p_a = RealInput()
+    p_b = RealInput()
+    s = RealInput()
+    F = RealOutput()
+    F_c = RealOutput()
+
+    s_f = Variable(unit="m", nominal=0.01, state_select="prefer")
+    v_f = Variable(unit="m/s", nominal=0.01, state_select="prefer")
+    F_f = Variable(unit="N", nominal=10.0, state_select="prefer")
+    F_raw = Variable(unit="N", nominal=10.0, description="unfiltered force balance")
+    F_joint = Variable(unit="N", nominal=10.0, description="aerodynamic force at the piston")
+    ratio = Variable(unit="rad/m", nominal=30.0, description="transmission dφ/ds")
+
+    def equations(self):
+        s = self.s.u
+        alpha_deg = 45.0 - laws.mechanism_phi(s, self.r, self.L) * (180.0 / pi)
+        yield self.ratio == laws.transmission_ratio(s, self.r, self.L)
+        yield self.F_joint == (TORQUE_COEFFICIENT(alpha_deg) * ac_abs(self.p_a.u - self.p_b.u)
+                               * self.D**3 * self.ratio)
+        f_es = self.k_es * (ac_max(self.s_min - s, 0.0) ** 2 - ac_max(s - self.s_max, 0.0) ** 2)
+        f_press = (self.p_l.u * self.A_l - self.p_u.u * (self.A_l - self.A_rod)
+                   - self.p_amb * self.A_rod)
+        yield der(self.s_f) == self.v_f
+        yield der(self.v_f) == self.w_f**2 * (s - self.s_f) - 2.0 * self.w_f * self.v_f
+        m_eff = self.m + self.J * self.ratio**2
+        yield self.F_raw == f_press + self.F_joint + f_es - m_eff * der(self.v_f)
+        yield self.tau * der(self.F_f) == self.F_raw - self.F_f
+        yield self.F.u == self.F_f
+        yield self.F_c.u == self.F_f - self.Fv * self.v_f
+
+    def initial_equations(self):
+        yield self.s_f == self.s.u
+        yield self.v_f == 0.0
+        yield self.F_f == self.F_raw
+
+
+class FrictionCompensator(Model):
+    """Offsets the estimated friction with the upper-chamber pressure: ``p_c → −g·F̂_c/A_u``.
+
+    A first-order filter ``τ dp_c/dt = −g·F̂_c/A_u − p_c`` gives the pressure offset, and the
+    flow that makes it in the upper chamber, ``ṁ_c = C_u·dp_c/dt`` with the isentropic
+    capacitance ``C_u = V_u/(κ R T)``, ``V_u = V0_u + A_u (s_max − s)``, is added to the
+    controller's flow. The gain ``g < 1`` (the loop "estimate → offset → estimate" has the
+    gain ``g`` while the piston sticks); ``g = 0`` switches it off.
+
+    Connectors
+        ``F_c`` [N], ``s`` [m]: :class:`RealInput`; ``m_flow`` [kg/s]: :class:`RealOutput`.
+    States
+        ``p_c`` [Pa] (start 0).
+    Parameters
+        ``g`` [-] (0), ``tau`` [s] (0.005), ``A_u`` [m²], ``V0_u`` [m³] (1.5e-4), ``s_max``
+        [m], ``T`` [K] (293.15).
+    """
+
+    g = Parameter(0.0, unit="1", min=0.0, max=1.0, description="compensation gain")
+    tau = Parameter(0.005, unit="s", min=0.0)
+    A_u = Parameter(_A_U, unit="m2")
+    V0_u = Parameter(1.5e-4, unit="m3")
+    s_max = Parameter(stroke_limits()[1], unit="m")
+    T = Parameter(293.15, unit="K")
+
+    F_c = RealInput()
+    s = RealInput()
+    m_flow = RealOutput()
+    p_c = Variable(start=0.0, fixed=True, unit="Pa", nominal=1e4, state_select="prefer")
+
+    def equations(self):
+        cap = (self.V0_u + self.A_u * (self.s_max - self.s.u)) / (Air.kappa * Air.R * self.T)
+        yield self.tau * der(self.p_c) == -self.g * self.F_c.u / self.A_u - self.p_c
+        yield self.m_flow.u == cap * der(self.p_c)
+
+
+def closed_loop_model(ctrl: Any, x_start: np.ndarray | None = None) -> type[Model]:
+    """The detailed model with the controller ``ctrl`` (r, y_p, y_s → u) as a block.
+
+    Signals in the controller's scaled deviation units: ``y_p = (p − p0)/P_SCALE``,
+    ``y_s = (s − s0)/S_SCALE``, ``r = (p_ref − p0)/P_SCALE`` with the reference
+    ``p_ref = p0 + r_step·clip((t − t_step)/0.1 s, 0, 1)``; the valve gets
+    ``ṁ = clip(U_SCALE·u + ṁ_c, ±m_flow_max)`` (``ṁ_c`` from the compensator, the limit
+    a parameter, default ``M_FLOW_MAX``). ``p0`` and
+    ``s0`` are parameters (the operating point of the linearization).
+    """
+
+    class ClosedLoop(ValveLine):
+        """ValveLine + LQG ``controller`` + ``estimator`` + ``compensator``."""
+
+        p0 = Parameter(P_TARGET, unit="Pa", description="operating point: pressure")
+        s0 = Parameter(0.0, unit="m", description="operating point: piston position")
+        r_step = Parameter(0.0, unit="Pa", description="set-point step")
+        t_step = Parameter(1.0, unit="s", description="time of the set-point step")
+        m_flow_max = Parameter(M_FLOW_MAX, unit="kg/s", min=0.0, description="flow limit")
+        controller = signals.StateSpace.from_system(
+            ctrl, **({} if x_start is None else {"x_start": list(map(float, x_start))}))
+        estimator = FrictionEstimator()
+        compensator = FrictionCompensator()
+        p_ref = Variable(unit="Pa", nominal=1e5, description="set point")
+        m_flow = Variable(unit="kg/s", nominal=1e-4, description="flow into the upper chamber")
+
+        def equations(self):
+            yield from super().equations()
+            act = self.valve.actuator
+            ramp = ac_max(0.0, -ac_max(-(t_sym - self.t_step) / 0.1, -1.0))
+            yield self.p_ref == self.p0 + self.r_step * ramp
+            c = self.controller
+            yield c.u[0].u == (self.p_ref - self.p0) / P_SCALE
+            yield c.u[1].u == (self.valve.port_b.p - self.p0) / P_SCALE
+            yield c.u[2].u == (act.piston.s - self.s0) / S_SCALE
+            e = self.estimator
+            yield e.p_l.u == act.lower.p
+            yield e.p_u.u == act.upper.p
+            yield e.p_a.u == self.valve.port_a.p
+            yield e.p_b.u == self.valve.port_b.p
+            yield e.s.u == act.piston.s
+            yield connect(e.F_c, self.compensator.F_c)
+            yield self.compensator.s.u == act.piston.s
+            raw = U_SCALE * c.y[0].u + self.compensator.m_flow.u
+            yield self.m_flow == ac_max(-self.m_flow_max, -ac_max(-raw, -self.m_flow_max))
+            yield self.valve.m_flow_in.u == self.m_flow
+
+    return ClosedLoop
+
+
+# --------------------------------------------------------------------------------------------
+# the workflow
+# --------------------------------------------------------------------------------------------
+
+G_COMP = 0.8                     # compensation gain of step 8
+R_STEP = 10e3                    # set-point step of steps 6 and 9 [Pa]
+STILL_MM = 0.05                  # a piston swinging less than this [mm] does not oscillate
+RTOL, ATOL = 1e-6, 1e-8
+RUN_SIGNALS = {"p": Y_PRESSURE, "s": Y_POSITION, "m_flow": "m_flow", "p_ref": "p_ref",
+               "F_fric": f"{PISTON}.F_fric", "F_est": "estimator.F.u",
+               "alpha_deg": f"{VALVE}.body.alpha_deg"}
+
+
+@dataclass
+class Settings:
+    """Sizes and times of one run of the workflow (full form and ``--quick``)."""
+
+    n_cells: int = N_CELLS
+    settle_time: float = 30.0      # open-loop run to the steady state [s]
+    step_time: float = 5.0         # set-point step (after the start transient) [s]
+    step_stop: float = 15.0
+    friction_stop: float = 40.0
+    window: float = 20.0           # limit-cycle amplitude over the last `window` seconds
+    order: int | None = None       # stable order of the reduced model (None: choose_order)
+    gain_sweep: tuple[float, ...] = (0.2, 0.4, 0.6, 0.7, 0.9)  # extra compensator gains
+
+    @classmethod
+    def quick(cls) -> Settings:
+        return cls(n_cells=N_CELLS_QUICK, settle_time=20.0, step_stop=12.0,
+                   friction_stop=20.0, window=10.0, gain_sweep=())
+
+
+def run_workflow(st: Settings, out: Path | None = None) -> dict:
+    """All steps of Figure 10; returns the numbers (and writes CSV, JSON, PNGs into ``out``)."""
+    report: dict = {"settings": asdict(st)}
+    cpu0 = time.process_time()
+
+    # 1-3: frictionless system model with the external interface, run to a steady state
+    plant = acausal.compile(Plant, {"n_cells": st.n_cells})
+    ol = plant.simulate(st.settle_time, rtol=RTOL, atol=ATOL, output_interval=0.05,
+                        params=FRICTIONLESS, chunk_wall_time=None)
+    p0, s0 = ol.final(Y_PRESSURE), ol.final(Y_POSITION)
+    last = ol.time >= ol.time[-1] - 5.0
+    report["steady_state"] = {
+        "p0": p0, "s0": s0, "alpha_deg": ol.final(f"{VALVE}.body.alpha_deg"),
+        "m_flow": ol.final(f"{VALVE}.body.m_flow"),
+        "p_drift_last_5s": float(np.ptp(ol[Y_PRESSURE][last])),
+        "states": plant.statistics.states}
+
+    # 4: linearize and reduce
+    lin = acausal.linearize(plant, at=ol, inputs=[INPUT], outputs=[Y_PRESSURE, Y_POSITION])
+    scaled, _, _ = reduce_model(lin, ol.x[-1], 1)
+    order = st.order or choose_order(scaled, ol.x[-1], lin)
+    scaled, reduced, red = reduce_model(lin, ol.x[-1], order)
+    report["reduction"] = asdict(red)
+    report["reduction"]["band_error"] = band_error(scaled, reduced, (1e-2, 10.0))
+    report["reduction"]["reduced_poles"] = _pole_list(np.linalg.eigvals(reduced.A))
+
+    # 5: LQG with integral action
+    design = LQGDesign()
+    ctrl, info = design_lqg(reduced, design)
+    report["lqg"] = {"design": asdict(design), **info, "order": ctrl.nstates}
+    t_lin = np.linspace(0.0, st.step_stop - st.step_time, 1001)
+    lin_steps = {}
+    for label, lin_sys in (("reduced", reduced), ("full", scaled)):
+        cl = close_loop(lin_sys, ctrl)
+        y = control_step(cl, t_lin)
+        lin_steps[label] = y
+        report["lqg"][f"linear_step_{label}"] = step_metrics(t_lin, y, 0.0, 0.0, 1.0)
+        report["lqg"][f"closed_loop_max_real_{label}"] = float(
+            np.max(np.linalg.eigvals(cl.A).real))
+
+    # 6: the controller on the detailed model without friction
+    model = acausal.compile(closed_loop_model(ctrl), {"n_cells": st.n_cells})
+    op = {"p0": p0, "s0": s0}
+    step = model.simulate(st.step_stop, rtol=RTOL, atol=ATOL, output_interval=0.01,
+                          params={**FRICTIONLESS, **op, "r_step": R_STEP,
+                                  "t_step": st.step_time}, chunk_wall_time=None)
+    report["frictionless_step"] = step_metrics(step.time, step[Y_PRESSURE], st.step_time,
+                                               p0, p0 + R_STEP)
+    report["frictionless_step"]["step_Pa"] = R_STEP
+    report["frictionless_step"]["max_m_flow"] = float(np.max(np.abs(step["m_flow"])))
+
+    # 7-9: with friction, without and with compensation (the same set-point step)
+    runs = {}
+    friction = {**op, "r_step": R_STEP, "t_step": st.step_time}
+    for label, g in (("uncompensated", 0.0), ("compensated", G_COMP)):
+        runs[label] = model.simulate(st.friction_stop, rtol=RTOL, atol=ATOL,
+                                     output_interval=0.01,
+                                     params={**friction, "compensator.g": g},
+                                     chunk_wall_time=None)
+    cycles = {label: cycle_summary(res, st.window, p0 + R_STEP)
+              for label, res in runs.items()}
+    cycles["uncompensated"]["gain"], cycles["compensated"]["gain"] = 0.0, G_COMP
+    cycles["ratio_p"] = (cycles["compensated"]["p_peak_to_peak"]
+                         / cycles["uncompensated"]["p_peak_to_peak"])
+    cycles["ratio_s"] = (cycles["compensated"]["s_peak_to_peak_mm"]
+                         / cycles["uncompensated"]["s_peak_to_peak_mm"])
+    report["limit_cycle"] = cycles
+    if st.gain_sweep:
+        report["gain_sweep"] = []
+        for g in st.gain_sweep:
+            res = model.simulate(st.friction_stop, rtol=RTOL, atol=ATOL, output_interval=0.01,
+                                 params={**friction, "compensator.g": g},
+                                 chunk_wall_time=None)
+            report["gain_sweep"].append({"gain": g, **cycle_summary(res, st.window,
+                                                                    p0 + R_STEP)})
+    report["estimator"] = estimator_accuracy(runs["uncompensated"], st.window)
+    report["cpu_time"] = time.process_time() - cpu0
+
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        files = [write_csv(out / "control_design.csv", {"step_frictionless": step, **runs})]
+        files += write_plots(out, scaled, reduced, t_lin, lin_steps, step, runs, st, p0, s0)
+        (out / "metrics.json").write_text(json.dumps(report, indent=1, default=float))
+        files.append(out / "metrics.json")
+        report["files"] = [str(f) for f in files]
+    return report
+
+
+def cycle_summary(res: Any, window: float, p_ref: float) -> dict[str, float]:
+    """Limit-cycle numbers of a run with friction over its last ``window`` seconds.
+
+    Peak-to-peak of the pressure and of the piston position, the mean pressure error
+    against ``p_ref``, the period (zero crossings of the position,
+    :func:`oscillation_test_case.cycle_metrics`; NaN when the piston swings less than
+    ``STILL_MM``), the friction swing and the largest flow.
+    """
+    mp = otc.cycle_metrics(res.time, res[Y_PRESSURE], window)
+    ms = otc.cycle_metrics(res.time, res[Y_POSITION], window)
+    sel = res.time >= res.time[-1] - window
+    moving = 1e3 * ms.peak_to_peak > STILL_MM
+    return {"p_peak_to_peak": mp.peak_to_peak, "p_mean": mp.mean,
+            "p_mean_error": mp.mean - p_ref, "oscillates": bool(moving),
+            "period": ms.period if moving else math.nan,
+            "s_peak_to_peak_mm": 1e3 * ms.peak_to_peak,
+            "friction_peak_to_peak": float(np.ptp(res[f"{PISTON}.F_fric"][sel])),
+            "max_m_flow": float(np.max(np.abs(res["m_flow"][sel])))}
+
+
+def control_step(cl: Any, t: np.ndarray) -> np.ndarray:
+    """Unit step response of the pressure output of a closed loop from :func:`close_loop`."""
+    import control
+
+    return control.step_response(cl, t).outputs[0][0]
+
+
+def estimator_accuracy(res: Any, window: float) -> dict[str, float]:
+    """How well the estimate follows the model's true friction force over the last window."""
+    sel = res.time >= res.time[-1] - window
+    true, est = res[f"{PISTON}.F_fric"][sel], res["estimator.F.u"][sel]
+    err = est - true
+    return {"rms_error": float(np.sqrt(np.mean(err**2))),
+            "max_error": float(np.max(np.abs(err))),
+            "true_peak_to_peak": float(np.ptp(true)),
+            "correlation": float(np.corrcoef(true, est)[0, 1])}
+
+
+def write_csv(path: Path, runs: dict[str, Any]) -> Path:
+    """The closed-loop runs in long form: one row per run and output time."""
+    import pandas as pd
+
+    frames = []
+    for label, res in runs.items():
+        df = pd.DataFrame({k: res[v] for k, v in RUN_SIGNALS.items()})
+        df.insert(0, "time", res.time)
+        df.insert(0, "run", label)
+        frames.append(df)
+    pd.concat(frames).to_csv(path, index=False)
+    return path
+
+
+def write_plots(out: Path, scaled: Any, reduced: Any, t_lin: np.ndarray, lin_steps: dict,
+                step: Any, runs: dict, st: Settings, p0: float, s0: float) -> list[Path]:
+    """The PNG figures of the workflow."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = []
+    w = np.logspace(-2, 2, 400)
+    gf, gr = scaled(1j * w), reduced(1j * w)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for i, (ax, label) in enumerate(zip(axes, ["pressure [kPa]", "position [mm]"])):
+        ax.loglog(w, np.abs(gf[i, 0]), label=f"linearization ({scaled.nstates} states without z)")
+        ax.loglog(w, np.abs(gr[i, 0]), "--", label=f"reduced ({reduced.nstates} states)")
+        ax.set(xlabel="ω [rad/s]", title=f"flow (0.1 g/s) → {label}")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    files.append(out / "reduction.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    t = step.time
+    a1.plot(t, (step[Y_PRESSURE] - p0) / 1e3, label="detailed model, no friction")
+    a1.plot(t, (step["p_ref"] - p0) / 1e3, "k:", label="set point")
+    a1.plot(st.step_time + t_lin, R_STEP / 1e3 * lin_steps["reduced"], "--",
+            label="linear, reduced model")
+    a1.set(ylabel="p − p0 [kPa]", title="LQG set-point step on the frictionless valve")
+    a1.legend(fontsize=8)
+    a2.plot(t, 1e3 * step["m_flow"])
+    a2.set(xlabel="time [s]", ylabel="upper-chamber flow [g/s]")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    files.append(out / "step_frictionless.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+    res = runs["uncompensated"]
+    sel = res.time >= res.time[-1] - min(st.window, 5.0)
+    fig, ax = plt.subplots(figsize=(9, 4))
+    ax.plot(res.time[sel], res[f"{PISTON}.F_fric"][sel], label="model friction piston.F_fric")
+    ax.plot(res.time[sel], res["estimator.F.u"][sel], "--", label="estimate (force balance)")
+    ax.set(xlabel="time [s]", ylabel="friction force [N]",
+           title="Friction estimator, LQG with friction, no compensation")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    files.append(out / "friction_estimate.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True, sharey="row")
+    for j, (label, res) in enumerate(runs.items()):
+        sel = res.time >= 0.0
+        ptp_p = np.ptp(res[Y_PRESSURE][res.time >= res.time[-1] - st.window])
+        axes[0, j].plot(res.time[sel], (res[Y_PRESSURE][sel] - p0) / 1e3)
+        axes[0, j].plot(res.time, (res["p_ref"] - p0) / 1e3, "k:", lw=0.8)
+        axes[0, j].set(title=f"{label}: p peak-to-peak {ptp_p / 1e3:.2f} kPa "
+                             f"(last {st.window:g} s)")
+        axes[1, j].plot(res.time[sel], 1e3 * (res[Y_POSITION][sel] - s0))
+        axes[1, j].set(xlabel="time [s]")
+    axes[0, 0].set(ylabel="p − p0 [kPa]")
+    axes[1, 0].set(ylabel="s − s0 [mm]")
+    for a in axes.ravel():
+        a.grid(alpha=0.3)
+    files.append(out / "compensation.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return files
+
+
+def print_report(rep: dict) -> None:
+    """Print the numbers of :func:`run_workflow`."""
+    ss, red, lqg = rep["steady_state"], rep["reduction"], rep["lqg"]
+    print(f"1-3 frictionless system model ({rep['settings']['n_cells']} cells per pipe, "
+          f"{ss['states']} states), input 0: steady state p0 = {ss['p0']:.0f} Pa, "
+          f"s0 = {1e3 * ss['s0']:.3f} mm, α = {ss['alpha_deg']:.2f}°, "
+          f"ṁ = {ss['m_flow']:.4f} kg/s (p drift over the last 5 s {ss['p_drift_last_5s']:.2g} Pa)")
+    print(f"4  linearization: {red['full_order']} states; dropped {red['dropped_states']}; "
+          f"largest real part of the poles {red['poles_full_max_real']:.2g} (one integrator: "
+          f"the upper-chamber mass); reduced to {red['marginal_order']} + "
+          f"{red['reduced_order'] - red['marginal_order']} = {red['reduced_order']} states "
+          f"(balanced truncation of the stable {red['stable_order']})")
+    print(f"   integrator gain (flow 0.1 g/s → kPa/s, mm/s): {red['integrator_gain'][0]:+.3f}, "
+          f"{red['integrator_gain'][1]:+.4f}; largest relative frequency-response error "
+          f"0.01-10 rad/s: pressure {100 * red['band_error'][0]:.1f} %, position "
+          f"{100 * red['band_error'][1]:.1f} %")
+    print("   Hankel singular values: " + ", ".join(f"{h:.3g}" for h in red["hankel"][:8])
+          + ", ...")
+    print(f"5  LQG with integral action: {lqg['order']} states; linear step on the reduced / "
+          f"full model: settling {lqg['linear_step_reduced']['settling_time']:.2f} / "
+          f"{lqg['linear_step_full']['settling_time']:.2f} s, overshoot "
+          f"{lqg['linear_step_reduced']['overshoot_pct']:.1f} / "
+          f"{lqg['linear_step_full']['overshoot_pct']:.1f} %")
+    fs = rep["frictionless_step"]
+    print(f"6  detailed model without friction, {fs['step_Pa'] / 1e3:g} kPa step: settling "
+          f"(5 %) {fs['settling_time']:.2f} s, rise {fs['rise_time']:.2f} s, overshoot "
+          f"{fs['overshoot_pct']:.1f} %, final error {fs['final_error_pct']:.2f} %, largest flow "
+          f"{1e3 * fs['max_m_flow']:.3f} g/s")
+    est = rep["estimator"]
+    print(f"7  friction estimator: RMS error {est['rms_error']:.2f} N, max {est['max_error']:.1f}"
+          f" N, against a friction swing of {est['true_peak_to_peak']:.1f} N peak-to-peak "
+          f"(correlation {est['correlation']:.3f})")
+    lc = rep["limit_cycle"]
+    print(f"8-9 limit cycle with friction (last {rep['settings']['window']:g} s):")
+    print(f"   {'':14s} {'gain':>5s} {'p ptp [Pa]':>11s} {'s ptp [mm]':>11s} "
+          f"{'period [s]':>10s} {'mean err [Pa]':>13s} {'max flow [g/s]':>14s}")
+    for label in ("uncompensated", "compensated"):
+        c = lc[label]
+        print(f"   {label:14s} {c['gain']:5.2f} {c['p_peak_to_peak']:11.0f} "
+              f"{c['s_peak_to_peak_mm']:11.3f} {c['period']:10.3f} {c['p_mean_error']:13.0f} "
+              f"{1e3 * c['max_m_flow']:14.3f}")
+    print(f"   compensated / uncompensated: pressure {lc['ratio_p']:.2f}, position "
+          f"{lc['ratio_s']:.2f}")
+    for c in rep.get("gain_sweep", []):
+        print(f"   gain {c['gain']:4.2f}: p ptp {c['p_peak_to_peak']:6.0f} Pa, s ptp "
+              f"{c['s_peak_to_peak_mm']:.3f} mm, mean error {c['p_mean_error']:6.0f} Pa")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="out/control_design", help="output folder")
+    ap.add_argument("--quick", action="store_true",
+                    help=f"short form: {N_CELLS_QUICK} cells per pipe, shorter runs")
+    args = ap.parse_args(argv)
+    st = Settings.quick() if args.quick else Settings()
+    rep = run_workflow(st, Path(args.out))
+    print_report(rep)
+    print(f"CPU time {rep['cpu_time']:.1f} s; wrote " + ", ".join(rep["files"]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

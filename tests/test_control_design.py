@@ -1,0 +1,139 @@
+"""The control-design workflow (paper Section 4, Figure 10): examples/control_design.py.
+
+The helpers of the linear part are checked against independent facts (exact additive split,
+the balanced-truncation error bound); the ``--quick`` run against the qualitative results
+of the workflow.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import control
+import numpy as np
+import pandas as pd
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+
+import control_design as cd  # noqa: E402
+
+
+def _random_stable(n: int, seed: int) -> control.StateSpace:
+    rng = np.random.default_rng(seed)
+    A = -np.diag(np.logspace(0, 2, n)) + 0.1 * rng.standard_normal((n, n))
+    assert np.all(np.linalg.eigvals(A).real < 0)
+    return control.ss(A, rng.standard_normal((n, 1)), rng.standard_normal((2, n)),
+                      np.zeros((2, 1)))
+
+
+def test_balanced_truncation_meets_its_error_bound():
+    sys = _random_stable(10, seed=3)
+    w = np.logspace(-3, 4, 600)
+    g = sys(1j * w)
+    for order in (2, 4, 6):
+        red, hsv = cd.balanced_truncation(sys, order)
+        assert red.nstates == order
+        assert np.all(np.linalg.eigvals(red.A).real < 0)   # truncation keeps stability
+        bound = 2.0 * np.sum(hsv[order:])
+        err = np.max(np.linalg.norm(g - red(1j * w), ord=2, axis=(0, 1)))
+        assert err <= bound * (1 + 1e-6)
+    # all states kept: the same transfer function
+    full, _ = cd.balanced_truncation(sys, 10)
+    np.testing.assert_allclose(full(1j * w), g, rtol=1e-7, atol=1e-10)
+
+
+def test_split_marginal_is_an_exact_additive_split():
+    stable = _random_stable(5, seed=4)
+    A = np.zeros((6, 6))
+    A[:5, :5] = stable.A
+    A[5, 0] = 1.0                      # an integrator fed by the stable part
+    B = np.vstack([stable.B, [[0.5]]])
+    C = np.hstack([stable.C, [[1.0], [0.0]]])
+    sys = control.ss(A, B, C, np.zeros((2, 1)))
+    st, marg = cd.split_marginal(sys)
+    assert (st.nstates, marg.nstates) == (5, 1)
+    np.testing.assert_allclose(marg.A, [[0.0]], atol=1e-12)
+    w = np.logspace(-2, 3, 200)
+    np.testing.assert_allclose(cd.append_systems(marg, st)(1j * w), sys(1j * w), rtol=1e-9)
+
+
+def test_step_metrics_of_a_second_order_response():
+    zeta, wn = 0.5, 2.0
+    t = np.linspace(0.0, 20.0, 20001)
+    y = control.step_response(control.tf([wn**2], [1, 2 * zeta * wn, wn**2]), t).outputs
+    m = cd.step_metrics(t, np.ravel(y), 0.0, 0.0, 1.0)
+    assert m["overshoot_pct"] == pytest.approx(100 * np.exp(-np.pi * zeta / np.sqrt(1 - zeta**2)),
+                                               rel=1e-3)
+    assert 3.0 / (zeta * wn) * 0.8 < m["settling_time"] < 3.0 / (zeta * wn) * 1.2
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("control_design")
+    assert cd.main(["--quick", "--out", str(out)]) == 0
+    return out, json.loads((out / "metrics.json").read_text())
+
+
+def test_quick_run_writes_its_files(quick):
+    out, _ = quick
+    for name in ("control_design.csv", "metrics.json", "reduction.png", "step_frictionless.png",
+                 "friction_estimate.png", "compensation.png"):
+        assert (out / name).stat().st_size > 0, name
+    df = pd.read_csv(out / "control_design.csv")
+    assert set(df["run"]) == {"step_frictionless", "uncompensated", "compensated"}
+    assert {"time", "p", "s", "m_flow", "F_fric", "F_est"} <= set(df.columns)
+
+
+def test_linear_model_is_stable_with_the_right_gain_signs(quick):
+    _, rep = quick
+    red = rep["reduction"]
+    # without friction the bristle state is dropped; what remains is stable apart from the
+    # one integrator of the upper-chamber mass
+    assert red["dropped_states"] == ["valve.actuator.piston.z"]
+    assert red["marginal_order"] == 1
+    assert red["poles_full_max_real"] < 1e-6
+    assert all(re < 1e-6 for re, _ in red["reduced_poles"])
+    # more gas into the upper chamber pushes the piston down (s falls), which opens the
+    # valve, so the downstream pressure rises
+    assert red["integrator_gain"][0] > 0 and red["integrator_gain"][1] < 0
+    # a low-order model that fits where the controller acts
+    assert red["reduced_order"] <= 8 < red["full_order"]
+    assert max(red["band_error"]) < 0.1
+
+
+def test_lqg_tracks_a_step_on_the_frictionless_detailed_model(quick):
+    _, rep = quick
+    lqg = rep["lqg"]
+    assert lqg["closed_loop_max_real_full"] < 0
+    step = rep["frictionless_step"]
+    assert abs(step["final_error_pct"]) < 1.0
+    assert step["overshoot_pct"] < 10.0
+    assert 0.0 < step["settling_time"] < 6.0
+    # the nonlinear model settles like the linear design predicts (within 30 %)
+    assert step["settling_time"] == pytest.approx(lqg["linear_step_full"]["settling_time"],
+                                                  rel=0.3)
+
+
+def test_friction_estimate_follows_the_model_friction(quick):
+    _, rep = quick
+    est = rep["estimator"]
+    assert est["true_peak_to_peak"] > 40.0        # a stick-slip cycle around ±Fs
+    assert est["correlation"] > 0.98
+    assert est["rms_error"] < 0.05 * est["true_peak_to_peak"]
+
+
+def test_compensation_removes_the_limit_cycle(quick):
+    _, rep = quick
+    lc = rep["limit_cycle"]
+    unc, comp = lc["uncompensated"], lc["compensated"]
+    # with friction the LQG loop hunts around the new set point (stick-slip limit cycle) ...
+    assert unc["oscillates"] and unc["p_peak_to_peak"] > 500.0
+    assert unc["s_peak_to_peak_mm"] > 0.3 and 0.3 < unc["period"] < 3.0
+    # ... and with the friction compensator it settles there: the amplitude is a small
+    # fraction of the uncompensated one, with no pressure offset
+    assert not comp["oscillates"]
+    assert lc["ratio_p"] < 0.2 and lc["ratio_s"] < 0.1
+    assert abs(comp["p_mean_error"]) < 0.01 * rep["frictionless_step"]["step_Pa"] + 100.0
