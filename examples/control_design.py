@@ -13,8 +13,9 @@ the downstream pressure and the piston position. The script runs the steps of Fi
    ``rate.k`` is the linearization input), the outputs are named model variables.
 3. *system model*: simulate the frictionless plant with the input at zero to a steady state.
 4. *linearize* there (:func:`acausal.linearize` → ``control.StateSpace``), drop the bristle
-   state (nothing depends on it without friction), split off the integrator (the upper
-   chamber integrates the input flow) and reduce the stable part by balanced truncation;
+   state (nothing depends on it without friction) and reduce by balanced truncation
+   (python-control ``balred``, SLICOT), keeping the integrator (the upper chamber integrates
+   the input flow) and reducing the stable part;
    the orders and the frequency-response fit are printed.
 5. *controller*: LQG with integral action on the pressure error (``control.lqr`` on the
    reduced model augmented with the integrator, ``control.lqe`` Kalman filter on both
@@ -63,7 +64,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import scipy.linalg as sla
 
 HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:
@@ -113,6 +113,7 @@ FRICTIONLESS = {f"{PISTON}.fric_scale": 0.0, f"{PISTON}.sigma0": 0.0, f"{PISTON}
 
 # scaling of the controller's signals: u in 0.1 g/s, pressure in kPa, position in mm
 U_SCALE, P_SCALE, S_SCALE = 1e-4, 1e3, 1e-3
+MARGIN = 1e-6          # eigenvalues with Re λ ≥ −MARGIN are kept by the reduction [1/s]
 M_FLOW_MAX = 5e-4                      # largest flow of the servo valve [kg/s]
 
 _A_L = math.pi * 0.07**2 / 4.0
@@ -207,66 +208,10 @@ def scale_system(sys: Any, x_scale: np.ndarray, u_scale: np.ndarray,
                       outputs=sys.output_labels, name=sys.name)
 
 
-def split_marginal(sys: Any, tol: float = 1e-6) -> tuple[Any, Any]:
-    """Additive split ``G = G_stable + G_marginal`` by an ordered Schur form.
-
-    The eigenvalues with ``Re λ < −tol`` go to the stable part (to be reduced by balanced
-    truncation, which needs a stable system), the others (here the integrator of the
-    upper-chamber mass) to the marginal part, which is kept as it is. The coupling block of
-    the Schur form is removed with a Sylvester equation (``T11 X − X T22 = −T12``).
-    """
-    import control
-
-    T, Z, n_s = sla.schur(sys.A, output="real", sort=lambda re, im: re < -tol)
-    T11, T12, T22 = T[:n_s, :n_s], T[:n_s, n_s:], T[n_s:, n_s:]
-    X = sla.solve_sylvester(T11, -T22, -T12)
-    n = T.shape[0]
-    M = np.eye(n)
-    M[:n_s, n_s:] = X
-    V = Z @ M
-    Vinv = np.linalg.solve(V, np.eye(n))
-    A = Vinv @ sys.A @ V
-    B, C = Vinv @ sys.B, sys.C @ V
-    stable = control.ss(A[:n_s, :n_s], B[:n_s], C[:, :n_s], sys.D)
-    marginal = control.ss(A[n_s:, n_s:], B[n_s:], C[:, n_s:], np.zeros_like(sys.D))
-    return stable, marginal
-
-
-def _psd_factor(M: np.ndarray) -> np.ndarray:
-    """A factor ``F`` with ``F Fᵀ = M`` for a symmetric positive semi-definite ``M``."""
-    w, U = np.linalg.eigh(0.5 * (M + M.T))
-    return U * np.sqrt(np.clip(w, 0.0, None))[None, :]
-
-
-def balanced_truncation(sys: Any, order: int) -> tuple[Any, np.ndarray]:
-    """Balanced truncation of a stable system to ``order`` states (square-root method).
-
-    The Gramians solve ``A P + P Aᵀ + B Bᵀ = 0`` and ``Aᵀ Q + Q A + Cᵀ C = 0``; with
-    ``P = S Sᵀ``, ``Q = R Rᵀ`` and the SVD ``Rᵀ S = U Σ Vᵀ`` the projections are
-    ``T = S V₁ Σ₁^{-1/2}`` and ``W = R U₁ Σ₁^{-1/2}`` (Laub et al. 1987; the error bound is
-    twice the sum of the discarded Hankel singular values). Returns the reduced system and
-    all Hankel singular values.
-    """
-    import control
-
-    A, B, C = sys.A, sys.B, sys.C
-    P = sla.solve_continuous_lyapunov(A, -B @ B.T)
-    Q = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
-    S, R = _psd_factor(P), _psd_factor(Q)
-    U, hsv, Vt = np.linalg.svd(R.T @ S)
-    r = min(order, int(np.sum(hsv > 1e-14 * hsv[0])))
-    w = 1.0 / np.sqrt(hsv[:r])
-    T = S @ Vt[:r].T * w[None, :]
-    W = R @ U[:, :r] * w[None, :]
-    return control.ss(W.T @ A @ T, W.T @ B, C @ T, sys.D), hsv
-
-
-def append_systems(a: Any, b: Any) -> Any:
-    """The parallel connection ``a + b`` with the states of ``a`` first (block diagonal)."""
-    import control
-
-    A = sla.block_diag(a.A, b.A)
-    return control.ss(A, np.vstack([a.B, b.B]), np.hstack([a.C, b.C]), a.D + b.D)
+def marginal_order(sys: Any, tol: float = MARGIN) -> int:
+    """Number of eigenvalues with ``Re λ ≥ −tol`` (here the integrator of the upper-chamber
+    mass): balanced truncation keeps them and reduces only the stable part."""
+    return int(np.sum(np.linalg.eigvals(sys.A).real >= -tol))
 
 
 @dataclass
@@ -278,7 +223,6 @@ class Reduction:
     marginal_order: int
     stable_order: int
     reduced_order: int
-    hankel: list[float]
     integrator_gain: list[float]   # lim s·G(s), s → 0: per output, scaled units per unit u
     poles_full_max_real: float
     fit_error: float               # max over frequency of |G − G_r| / max |G| (each output)
@@ -299,21 +243,21 @@ def reduce_model(sys: Any, x_op: np.ndarray, order: int,
     idx = [list(full.state_labels).index(n) for n in small.state_labels]
     xs = np.maximum(np.abs(np.asarray(x_op, float)[idx]), 1e-2)
     scaled = scale_system(small, xs, [U_SCALE], [P_SCALE, S_SCALE])
-    stable, marginal = split_marginal(scaled)
-    red_stable, hsv = balanced_truncation(stable, order)
-    reduced = append_systems(marginal, red_stable)
+    import control
+
+    n_marginal = marginal_order(scaled)
+    # python-control (SLICOT ab09nd): the eigenvalues right of -MARGIN are kept as they are,
+    # the stable part is reduced by square-root balanced truncation
+    reduced = control.balred(scaled, n_marginal + order, method="truncate", alpha=-MARGIN)
     w = np.logspace(np.log10(omega[0]), np.log10(omega[1]), 400)
     g_full = scaled(1j * w)     # (ny, nu, nw)
     g_red = reduced(1j * w)
     err = float(max(np.max(np.abs(g_full[i, 0] - g_red[i, 0])) / np.max(np.abs(g_full[i, 0]))
                     for i in range(g_full.shape[0])))
-    gain = [float((marginal.C @ np.linalg.pinv(marginal.A) @ marginal.B)[i, 0])
-            if marginal.nstates == 0 else
-            float(np.real(1j * 1e-6 * scaled(1j * 1e-6)[i, 0])) for i in range(2)]
+    gain = [float(np.real(1j * 1e-6 * scaled(1j * 1e-6)[i, 0])) for i in range(2)]
     summary = Reduction(full_order=full.nstates, dropped_states=dropped,
-                        marginal_order=marginal.nstates, stable_order=stable.nstates,
-                        reduced_order=reduced.nstates, hankel=[float(h) for h in hsv],
-                        integrator_gain=gain,
+                        marginal_order=n_marginal, stable_order=scaled.nstates - n_marginal,
+                        reduced_order=reduced.nstates, integrator_gain=gain,
                         poles_full_max_real=float(np.max(np.linalg.eigvals(scaled.A).real)),
                         fit_error=err, omega=omega)
     return scaled, reduced, summary
@@ -860,8 +804,6 @@ def print_report(rep: dict) -> None:
           f"{red['integrator_gain'][1]:+.4f}; largest relative frequency-response error "
           f"0.01-10 rad/s: pressure {100 * red['band_error'][0]:.1f} %, position "
           f"{100 * red['band_error'][1]:.1f} %")
-    print("   Hankel singular values: " + ", ".join(f"{h:.3g}" for h in red["hankel"][:8])
-          + ", ...")
     print(f"5  LQG with integral action: {lqg['order']} states; linear step on the reduced / "
           f"full model: settling {lqg['linear_step_reduced']['settling_time']:.2f} / "
           f"{lqg['linear_step_full']['settling_time']:.2f} s, overshoot "

@@ -1,8 +1,8 @@
 """The control-design workflow (paper Section 4, Figure 10): examples/control_design.py.
 
-The helpers of the linear part are checked against independent facts (exact additive split,
-the balanced-truncation error bound); the ``--quick`` run against the qualitative results
-of the workflow.
+The step-response metric is checked against the analytic second-order response; the
+``--quick`` run against the qualitative results of the workflow (the model reduction itself
+is python-control's ``balred``).
 """
 
 from __future__ import annotations
@@ -19,45 +19,6 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 
 import control_design as cd  # noqa: E402
-
-
-def _random_stable(n: int, seed: int) -> control.StateSpace:
-    rng = np.random.default_rng(seed)
-    A = -np.diag(np.logspace(0, 2, n)) + 0.1 * rng.standard_normal((n, n))
-    assert np.all(np.linalg.eigvals(A).real < 0)
-    return control.ss(A, rng.standard_normal((n, 1)), rng.standard_normal((2, n)),
-                      np.zeros((2, 1)))
-
-
-def test_balanced_truncation_meets_its_error_bound():
-    sys = _random_stable(10, seed=3)
-    w = np.logspace(-3, 4, 600)
-    g = sys(1j * w)
-    for order in (2, 4, 6):
-        red, hsv = cd.balanced_truncation(sys, order)
-        assert red.nstates == order
-        assert np.all(np.linalg.eigvals(red.A).real < 0)   # truncation keeps stability
-        bound = 2.0 * np.sum(hsv[order:])
-        err = np.max(np.linalg.norm(g - red(1j * w), ord=2, axis=(0, 1)))
-        assert err <= bound * (1 + 1e-6)
-    # all states kept: the same transfer function
-    full, _ = cd.balanced_truncation(sys, 10)
-    np.testing.assert_allclose(full(1j * w), g, rtol=1e-7, atol=1e-10)
-
-
-def test_split_marginal_is_an_exact_additive_split():
-    stable = _random_stable(5, seed=4)
-    A = np.zeros((6, 6))
-    A[:5, :5] = stable.A
-    A[5, 0] = 1.0                      # an integrator fed by the stable part
-    B = np.vstack([stable.B, [[0.5]]])
-    C = np.hstack([stable.C, [[1.0], [0.0]]])
-    sys = control.ss(A, B, C, np.zeros((2, 1)))
-    st, marg = cd.split_marginal(sys)
-    assert (st.nstates, marg.nstates) == (5, 1)
-    np.testing.assert_allclose(marg.A, [[0.0]], atol=1e-12)
-    w = np.logspace(-2, 3, 200)
-    np.testing.assert_allclose(cd.append_systems(marg, st)(1j * w), sys(1j * w), rtol=1e-9)
 
 
 def test_step_metrics_of_a_second_order_response():
