@@ -1,11 +1,11 @@
-"""Shared helpers of the paper's sweep scripts (Figures 9, 11 and 12).
+"""Shared helpers of the paper's sweep scripts (Figures 9, 11, 12 and 13-16).
 
-The scripts ``friction_volume_sweep.py``, ``solver_sensitivity.py`` and
-``friction_sensitivity.py`` compile :class:`OscillationTestCase` once, run
-:func:`acausal.sweep` over a grid (a local process pool by default, a dask.distributed cluster
-with ``--scheduler tcp://...``, in this process with ``--serial``) and apply
-:class:`CycleMetric` (the cycle analysis of ``oscillation_test_case.py``) to valve1's outlet
-pressure ``valve1.port_b.p``.
+The scripts ``friction_volume_sweep.py``, ``solver_sensitivity.py``,
+``friction_sensitivity.py`` and ``aero_flow_sweeps.py`` compile :class:`OscillationTestCase`
+once, run :func:`acausal.sweep` over a grid (a local process pool by default, a
+dask.distributed cluster with ``--scheduler tcp://...``, in this process with ``--serial``)
+and apply :class:`CycleMetric` (the cycle analysis of ``oscillation_test_case.py``) to
+valve1's outlet pressure ``valve1.port_b.p``.
 
 The metric objects are shipped to the workers by value (``cloudpickle``), so the workers need
 not import this folder: ``register_pickle_by_value`` is called for this module and for
@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -132,3 +133,55 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+# ---- helpers added for aero_flow_sweeps.py (Figures 13-16); usable by the other scripts ----
+
+
+def body(valve: str, name: str) -> str:
+    """Dotted path of a valve-body parameter: ``body("valve1", "aero_scale")``."""
+    return f"{valve}.body.{name}"
+
+
+def default_metric(quick: bool) -> CycleMetric:
+    """The sweeps' metric: last 30 s, periods after 15 s (``--quick``: 15 s and 10 s)."""
+    return CycleMetric(window=15.0 if quick else 30.0, settle=10.0 if quick else 15.0)
+
+
+def run_sweep(problem, grid: list[dict[str, float]], metric, stop_time: float, args,
+              **simulate_kwargs):
+    """:func:`sweep` of ``grid`` on the executor chosen by ``args`` (IDAS, rtol 1e-5,
+    atol 1e-6, output every 10 ms unless overridden), closing a dask client afterwards and
+    printing the wall time. Returns the frame with a plain 0..n-1 index (point order)."""
+    opts = {"solver": "idas", "rtol": 1e-5, "atol": 1e-6, "output_interval": 0.01}
+    opts.update(simulate_kwargs)
+    executor, close = executor_of(args)
+    t0 = time.perf_counter()
+    try:
+        raw = sweep(problem, grid, metric, stop_time=stop_time, executor=executor,
+                    **opts, **sweep_kwargs(args))
+    finally:
+        close()
+    print(f"sweep: {len(raw)} points in {time.perf_counter() - t0:.1f} s wall time")
+    return raw.reset_index(drop=True)
+
+
+def vanishing_threshold(values, rel_amplitudes, ref: float, direction: str) -> float | None:
+    """Where the oscillation vanishes on one side of the reference value ``ref``.
+
+    ``direction`` is ``"above"`` or ``"below"``. Returns the value nearest to ``ref`` on
+    that side such that it and every swept value further away have a relative amplitude
+    below :data:`OSC_THRESHOLD` (the maps are scattered, so the first quiet point alone is
+    not enough), or None when the farthest point still oscillates.
+    """
+    if direction not in ("above", "below"):
+        raise ValueError(f"direction must be 'above' or 'below', got {direction!r}")
+    pairs = [(float(v), float(a)) for v, a in zip(values, rel_amplitudes)
+             if (v > ref if direction == "above" else v < ref)]
+    pairs.sort(key=lambda p: abs(p[0] - ref), reverse=True)      # far end first
+    found = None
+    for v, a in pairs:
+        if not a < OSC_THRESHOLD:                                  # NaN counts as not quiet
+            break
+        found = v
+    return found

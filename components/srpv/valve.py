@@ -10,16 +10,18 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
+import numpy as np
+
 from acausal.connectors import RotationalFlange
 from acausal.core import Equation, Model, Parameter, Variable
 from acausal.functions import spline
-from acausal.math import abs, if_else, pi, sin
+from acausal.math import Expr, abs, if_else, pi, sin
 
 from . import laws
 from .connectors import GasPort
 from .medium import Air
 
-__all__ = ["Valve", "FLOW_CHARACTERISTIC", "TORQUE_COEFFICIENT"]
+__all__ = ["Valve", "FLOW_CHARACTERISTIC", "TORQUE_COEFFICIENT", "shape_deviation"]
 
 #: S-shaped area factor f(α) of the butterfly valve, α in degrees from closed
 #: (srpv-physics.md §3, monotone PCHIP).
@@ -36,6 +38,17 @@ TORQUE_COEFFICIENT = spline(
     name="valve torque coefficient K(alpha)")
 
 
+def shape_deviation(alpha_deg: Expr | np.ndarray, shape: Expr) -> Expr | np.ndarray:
+    """The paper's angle-dependent deviation factor ``1 + shape·sin(α_deg·3π/90)``.
+
+    Sections 5.5 and 5.6 (Figure 14) multiply K(α) and f(α) by it: it is 1 at 0, 30, 60 and
+    90° and ``1 ± shape`` at 15, 45 and 75°. ``alpha_deg`` may be an expression, a number or
+    a numpy array (then the result is an array).
+    """
+    arg = alpha_deg * (3.0 * pi / 90.0)
+    return 1.0 + shape * (np.sin(arg) if isinstance(arg, np.ndarray) else sin(arg))
+
+
 class Valve(Model):
     """Butterfly valve between two pipe cells: zero volume, no states.
 
@@ -46,7 +59,14 @@ class Valve(Model):
     through :func:`~components.srpv.laws.valve_mass_flow`: choked for
     ``p_min/p_max ≤ r_crit``, symmetric in the flow direction (``ρ_hi`` on the high-pressure
     side), linear for ``|Δp| < dp_lin``. ``A_ref = π D²/4``; ``f(α)`` is the S-shaped
-    characteristic ``f_table`` (PCHIP of the §3 table), times ``flow_scale``.
+    characteristic ``f_table`` (PCHIP of the §3 table) with the dimension and shape
+    deviations of the paper's Section 5.6 (Figure 16), in the form the paper gives for the
+    torque (Section 5.5: the same "schema")::
+
+        f(α) = flow_scale·f_table(α_deg)·(1 + flow_shape·sin(α_deg·3π/90))
+
+    (:func:`shape_deviation`: no deviation at 0, 30, 60 and 90°); ``|flow_shape| < 1`` keeps
+    ``f > 0``.
 
     The valve is a zero-volume interface between the last upstream and the first downstream
     cell (§2.2): the mass flux is ``ṁ`` at both faces, the momentum flows are ``ṁ·u_a + p_a·A``
@@ -73,7 +93,8 @@ class Valve(Model):
         none (the disc inertia belongs to the actuator's mechanism, §2.2).
     Parameters
         ``D`` [m]: nominal diameter (§3: 0.1). ``dp_lin`` [Pa]: linear zone (§3: 200).
-        ``flow_scale``, ``aero_scale``, ``aero_shape`` [-]: sensitivity knobs (1, 1, 0).
+        ``flow_scale``, ``flow_shape``, ``aero_scale``, ``aero_shape`` [-]: sensitivity
+        knobs (1, 0, 1, 0).
     Replaceable
         ``medium`` (Air), ``f_table``, ``K_table`` (tables of α in degrees).
     """
@@ -85,6 +106,8 @@ class Valve(Model):
     D = Parameter(0.1, unit="m", min=0.0, description="nominal diameter")
     dp_lin = Parameter(200.0, unit="Pa", min=0.0, description="linear zone of the flow law")
     flow_scale = Parameter(1.0, unit="1", min=0.0, description="scale of f(alpha)")
+    flow_shape = Parameter(0.0, unit="1", min=-1.0, max=1.0,
+                           description="shape deviation of f(alpha)")
     aero_scale = Parameter(1.0, unit="1", description="scale of the aerodynamic torque")
     aero_shape = Parameter(0.0, unit="1", description="shape deviation of K(alpha)")
 
@@ -105,14 +128,15 @@ class Valve(Model):
         a, b = self.port_a, self.port_b
         area = pi * self.D**2 / 4.0
         yield self.alpha_deg == self.flange.phi * (180.0 / pi)
-        yield self.f_alpha == self.flow_scale * self.f_table(self.alpha_deg)
+        yield self.f_alpha == (self.flow_scale * self.f_table(self.alpha_deg)
+                               * shape_deviation(self.alpha_deg, self.flow_shape))
         yield self.K_alpha == self.K_table(self.alpha_deg)
         yield self.dp == a.p - b.p
         yield self.m_flow == laws.valve_mass_flow(a.p, b.p, md.rho(a.p, a.T), md.rho(b.p, b.T),
                                                   self.f_alpha * area, md.kappa, self.dp_lin)
         yield self.h0 == if_else(self.m_flow >= 0.0, md.h(a.T) + 0.5 * a.u**2,
                                  md.h(b.T) + 0.5 * b.u**2)
-        shape = 1.0 + self.aero_shape * sin(self.alpha_deg * (3.0 * pi / 90.0))
+        shape = shape_deviation(self.alpha_deg, self.aero_shape)
         yield self.T_aero == (self.aero_scale * self.K_alpha * shape * abs(self.dp)
                               * self.D**3)
         # fluxes through the two faces (positive into the valve)
