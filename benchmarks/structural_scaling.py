@@ -1,17 +1,23 @@
-"""Compile an RC ladder of N stages and print the time of every compiler pass.
+"""Compile an RC ladder of N stages and print the CPU time of every compiler pass.
 
 Target (issue 3): N = 1,000 (about 10^4 flat equations) in under 2 s for all structural passes
-together, N = 10,000 in under 25 s, on one core. Run: ``python benchmarks/structural_scaling.py
-[N ...]``.
+together, N = 10,000 in under 25 s, on one core. "Passes" are everything after flattening:
+alias elimination, graph, structural check, index reduction, BLT, tearing and the statistics
+(code generation is not structural and not counted). Times are CPU seconds
+(``time.process_time``), so that a loaded machine does not distort them. Run:
+``python benchmarks/structural_scaling.py [N ...]``.
 """
 
 from __future__ import annotations
 
 import sys
 import time
+import types
 
 import acausal as ac
+from acausal.compiler import pipeline
 from acausal.compiler.pipeline import analyse_structure
+from acausal.compiler.statistics import compute
 from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Resistor
 
 
@@ -39,20 +45,26 @@ def ladder(n: int) -> type:
 
 
 def run(n: int) -> dict[str, float]:
-    cpu0 = time.process_time()
-    t0 = time.perf_counter()
-    flat = ac.flatten(ladder(n))
-    t_flat = time.perf_counter() - t0
-    cpu_flat = time.process_time() - cpu0
-    cs = analyse_structure(flat)
-    cpu_all = time.process_time() - cpu0
-    timings = {"flatten": t_flat, **cs.timings}
-    structural = sum(v for k, v in cs.timings.items())
-    assert len(cs.states) == n
-    print(f"N={n:6d}  flat equations={len(flat.equations):7d}  states={len(cs.states):6d}  "
-          + "  ".join(f"{k}={v:.3f}s" for k, v in timings.items())
-          + f"  | structural passes total {structural:.3f}s"
-          + f"  | CPU: flatten {cpu_flat:.3f}s, passes {cpu_all - cpu_flat:.3f}s")
+    """Flatten and analyse the ladder of ``n`` stages; print and return CPU time per pass."""
+    model = ladder(n)
+    # the pipeline times its passes with perf_counter (wall clock); measure CPU time instead
+    pipeline._time = types.SimpleNamespace(perf_counter=time.process_time)
+    try:
+        cpu0 = time.process_time()
+        flat = ac.flatten(model)
+        cpu_flat = time.process_time() - cpu0
+        cs = analyse_structure(flat)
+        cpu1 = time.process_time()
+        stats = compute(cs)
+        cpu_stats = time.process_time() - cpu1
+        cpu_all = time.process_time() - cpu0
+    finally:
+        pipeline._time = time
+    assert stats.states == n
+    timings = {"flatten": cpu_flat, **cs.timings, "statistics": cpu_stats}
+    print(f"N={n:6d}  flat equations={len(flat.equations):7d}  states={stats.states:6d}  "
+          + "  ".join(f"{k}={v:.3f}" for k, v in timings.items())
+          + f"  | CPU s: flatten {cpu_flat:.3f}, passes {cpu_all - cpu_flat:.3f}", flush=True)
     return timings
 
 

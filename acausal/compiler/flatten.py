@@ -8,7 +8,9 @@ produced it, and the parameters with their values. Connection equations are gene
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import contextlib
+import gc
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -130,8 +132,12 @@ class FlatSystem:
                                    candidates=list(self._par_by_name)) from None
 
     def residuals(self) -> ca.SX:
-        """All equation residuals as one column."""
-        return ca.vertcat(*self.residual_list())
+        """All equation residuals ``lhs - rhs`` as one column, in one vectorised subtraction
+        (no per-equation CasADi call)."""
+        if not self.equations:
+            return ca.SX(0, 1)
+        return (ca.vertcat(*[e.lhs for e in self.equations]) -
+                ca.vertcat(*[e.rhs for e in self.equations]))
 
     def residual_list(self) -> list[ca.SX]:
         """Residuals of all equations, built in one vectorised subtraction and cached."""
@@ -211,6 +217,78 @@ def _walk(inst: Component):
         stack.extend(reversed(c._children))
 
 
+@contextlib.contextmanager
+def paused_gc() -> Iterator[None]:
+    """Suspend Python's cyclic garbage collector while a compiler pass runs (also usable as
+    a decorator, ``@paused_gc()``).
+
+    The passes create hundreds of thousands of small objects that all stay alive until the
+    pass ends; every few thousand allocations the collector would traverse them all again,
+    which costs about a third of the compile time of a large model. Reference counting still
+    frees everything that is not in a cycle; cycles are collected when the collector
+    resumes. Nested uses are harmless.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+_BINARY = {"__add__": (ca.OP_ADD, False), "__radd__": (ca.OP_ADD, True),
+           "__sub__": (ca.OP_SUB, False), "__rsub__": (ca.OP_SUB, True),
+           "__mul__": (ca.OP_MUL, False), "__rmul__": (ca.OP_MUL, True),
+           "__truediv__": (ca.OP_DIV, False), "__rtruediv__": (ca.OP_DIV, True),
+           "__eq__": (ca.OP_EQ, False)}
+_FAST_OPERANDS = {ca.SX, float, int}
+_fast_depth = [0]
+
+
+def _fast_method(name: str, op: int, swap: bool) -> Any:
+    original = getattr(ca.SX, name)
+    binary = ca.SX.binary
+
+    def method(self: ca.SX, other: Any) -> Any:
+        if type(other) in _FAST_OPERANDS:
+            return binary(op, other, self) if swap else binary(op, self, other)
+        return original(self, other)
+
+    method.__name__ = name
+    return method
+
+
+@contextlib.contextmanager
+def fast_sx_operators() -> Iterator[None]:
+    """Route the arithmetic operators of ``casadi.SX`` straight to ``SX.binary`` while models
+    are elaborated.
+
+    SWIG's overload resolution makes ``a + b`` or ``a == b`` on two SX cost about 30 µs, six
+    times the operation itself; the equations of a large model are built from hundreds of
+    thousands of them. Only SX, float and int operands take the direct route (the same
+    C++ operation, with the same results and errors); everything else goes to CasADi's own
+    operator. The original operators are restored on exit (re-entrant).
+    """
+    saved: dict[str, Any] = {}
+    if _fast_depth[0] == 0:
+        for name, (op, swap) in _BINARY.items():
+            saved[name] = ca.SX.__dict__.get(name)  # None: inherited from a base class
+            setattr(ca.SX, name, _fast_method(name, op, swap))
+    _fast_depth[0] += 1
+    try:
+        yield
+    finally:
+        _fast_depth[0] -= 1
+        for name, method in saved.items():
+            if method is None:
+                delattr(ca.SX, name)
+            else:
+                setattr(ca.SX, name, method)
+
+
+@paused_gc()
+@fast_sx_operators()
 def flatten(model: Component | type, overrides: Mapping[str, Any] | None = None, *,
             check_balance: bool = True) -> FlatSystem:
     """Flatten a model into a :class:`FlatSystem`.

@@ -16,8 +16,8 @@ import numpy as np
 
 from .alias import AliasResult
 from .flatten import FlatEquation, FlatVariable
-from .linear import LinearInfo, analyse
-from .solve import LINEAR_PARAMETER, solvability
+from .linear import LinearInfo, analyse, take
+from .solve import INVERTIBLE, LINEAR_PARAMETER, LINEAR_VARIABLE, invert, linear_kinds
 from .structure import UNMATCHED, Structure
 
 
@@ -35,6 +35,22 @@ class SymbolicGraph:
     t: ca.SX | None = None
     variable_coefficients: bool = True
     param_zero: object = None
+    reduced: AliasResult | None = None   # for the provenance of equations in messages
+
+    def alias_sources(self, eqs: list[int]) -> list[FlatEquation]:
+        """The original equations that alias elimination substituted into the equations
+        ``eqs`` (graph indices), nearest first, without those equations themselves: the
+        rest of an over-determined set that elimination made disappear."""
+        if self.reduced is None:
+            return []
+        own = {id(self.origins[e]) for e in eqs}
+        out: list[FlatEquation] = []
+        for e in eqs:
+            for o in self.reduced.sources(self.origins[e]):
+                if id(o) not in own:
+                    own.add(id(o))
+                    out.append(o)
+        return out
 
     def kind_counts(self) -> dict[str, int]:
         """How many (equation, variable) edges are solvable by each rule."""
@@ -45,47 +61,70 @@ class SymbolicGraph:
 
 
 def _edges(info: LinearInfo, residuals: list[ca.SX], symbols: list[ca.SX],
-           var_of_col: list[int], variable_coefficients: bool, param_zero=None):
-    inc, solv, coefs, kinds = [], [], {}, {}
-    pending: list[tuple[int, int, int]] = []
-    for le, row in enumerate(info.rows):
-        vs, ss = [], []
-        for col, k in row:
-            v = var_of_col[col]
-            vs.append(v)
-            dep = [var_of_col[c] for c in info.coef_dep[k]]
-            kind = solvability(residuals[le], symbols[v], info.coef_const[k], dep, v,
-                               info.coef[k], variable_coefficients=variable_coefficients)
-            if kind is not None:
-                ss.append(v)
-                kinds[(le, v)] = kind
-                coefs[(le, v)] = info.coef[k]
-                if kind == LINEAR_PARAMETER:
-                    pending.append((le, v, k))
-        inc.append(sorted(vs))
-        solv.append(ss)
-    if pending and param_zero is not None:
-        # a parameter coefficient that is zero at the parameter values is not solvable
-        zero = param_zero([info.coef[k] for _, _, k in pending])
-        for (le, v, _), z in zip(pending, zero):
-            if z:
-                solv[le].remove(v)
-                del kinds[(le, v)]
-                del coefs[(le, v)]
-    solv = [sorted(s) for s in solv]
-    return inc, solv, coefs, kinds
+           var_of_col: np.ndarray, variable_coefficients: bool, param_zero=None):
+    """Incidence, solvable variables, coefficients and solvability kinds of every equation.
+
+    The rule is :mod:`.solve`'s, applied to the whole coefficient vector at once; only the
+    nonlinear occurrences are examined one by one (for a unique inverse).
+    """
+    p = info.indptr
+    n_eq = len(p) - 1
+    gvar = var_of_col[info.cols]
+    row = np.repeat(np.arange(n_eq), np.diff(p))
+    dep_row = np.repeat(np.arange(len(gvar)), np.diff(info.dep_indptr))
+    self_dep = np.zeros(len(gvar), dtype=bool)
+    self_dep[dep_row[info.dep_cols == info.cols[dep_row]]] = True
+    kinds = linear_kinds(info.coef_is_const, info.coef_value,
+                         np.diff(info.dep_indptr) > 0,
+                         variable_coefficients=variable_coefficients)
+    for k in np.flatnonzero(self_dep).tolist():
+        kinds[k] = INVERTIBLE if invert(residuals[row[k]], symbols[gvar[k]]) is not None \
+            else None
+    if param_zero is not None:
+        # a parameter coefficient that is zero at the parameter values is not solvable; one
+        # that varies with time or an input is a variable coefficient
+        pending = np.flatnonzero(kinds == LINEAR_PARAMETER)
+        if len(pending):
+            zero, varying = param_zero(take(info.coef_vec, pending))
+            kinds[pending[zero & ~varying]] = None
+            kinds[pending[varying]] = LINEAR_VARIABLE if variable_coefficients else None
+    ok = kinds != None  # noqa: E711 - elementwise on an object array
+    gl = gvar.tolist()
+    pl = p.tolist()
+    inc = [gl[pl[e]:pl[e + 1]] for e in range(n_eq)]
+    solv = [[] for _ in range(n_eq)]
+    sk = np.flatnonzero(ok)
+    for e, v in zip(row[sk].tolist(), gvar[sk].tolist()):
+        solv[e].append(v)
+    keys = list(zip(row[sk].tolist(), gvar[sk].tolist()))
+    kind_of = dict(zip(keys, kinds[sk].tolist()))
+    coefs = dict(zip(keys, ca.vertsplit(take(info.coef_vec, sk)) if len(sk) else []))
+    return inc, solv, coefs, kind_of
 
 
-def parameter_zero_test(p_syms: list[ca.SX], p_values: list[float], t: ca.SX):
-    """A function telling which parameter expressions vanish at the given values (and t=0)."""
+def parameter_zero_test(p_syms: list[ca.SX], p_values: list[float], t: ca.SX,
+                        inputs: list[ca.SX] = ()):
+    """A function classifying non-constant coefficients free of unknowns.
+
+    It takes a list of scalar expressions or one column of them and returns two boolean
+    arrays: ``zero`` (vanishes at the parameter values, t = 0 and zero inputs) and
+    ``varying`` (depends on time or on a top-level input: the coefficient changes during a
+    run, so it counts as a variable coefficient, not a parameter one).
+    """
     P = ca.vertcat(*p_syms) if p_syms else ca.SX(0, 1)
+    U = ca.vertcat(*inputs) if len(inputs) else ca.SX(0, 1)
+    T = ca.vertcat(t, U)
 
-    def is_zero(exprs: list[ca.SX]) -> list[bool]:
-        f = ca.Function("coef", [P, t], [ca.vertcat(*exprs)], {"allow_free": True})
-        vals = np.asarray(f(p_values, 0.0)).ravel()
-        return [bool(abs(v) < 1e-300) or not np.isfinite(v) for v in vals]
+    def classify(exprs: list[ca.SX] | ca.SX) -> tuple[np.ndarray, np.ndarray]:
+        col = exprs if isinstance(exprs, ca.SX) else ca.vertcat(*exprs)
+        f = ca.Function("coef", [P, U, t], [col], {"allow_free": True})
+        vals = np.asarray(f(p_values, np.zeros(U.numel()), 0.0)).ravel()
+        zero = (np.abs(vals) < 1e-300) | ~np.isfinite(vals)
+        varying = np.array(ca.which_depends(col, T, 1, True), dtype=bool) \
+            if col.numel() else np.zeros(0, dtype=bool)
+        return zero, varying
 
-    return is_zero
+    return classify
 
 
 def build_graph(reduced: AliasResult, t: ca.SX, *, variable_coefficients: bool = True,
@@ -102,9 +141,9 @@ def build_graph(reduced: AliasResult, t: ca.SX, *, variable_coefficients: bool =
     residuals = [e.residual for e in reduced.equations]
     origins = [e.origin for e in reduced.equations]
     U = ca.vertcat(*symbols) if symbols else ca.SX(0, 1)
-    R = ca.vertcat(*residuals) if residuals else ca.SX(0, 1)
+    R = reduced.residual_vector()
     info = analyse(R, U, t)
-    inc, solv, coefs, kinds = _edges(info, residuals, symbols, list(range(len(symbols))),
+    inc, solv, coefs, kinds = _edges(info, residuals, symbols, np.arange(len(symbols)),
                                      variable_coefficients, param_zero)
     eq_names = [_eq_name(o) for o in origins]
     struct = Structure(len(variables), inc, solv, var_to_diff, [UNMATCHED] * len(residuals),
@@ -112,6 +151,7 @@ def build_graph(reduced: AliasResult, t: ca.SX, *, variable_coefficients: bool =
     g = SymbolicGraph(struct, symbols, variables, residuals, origins, coefs, kinds, t,
                       variable_coefficients)
     g.param_zero = param_zero
+    g.reduced = reduced
     return g
 
 
@@ -159,8 +199,8 @@ def differentiate_equation(g: SymbolicGraph, struct: Structure, eq: int
     cand = sorted(set(vs) | set(dvs))
     U = ca.vertcat(*[g.symbols[v] for v in cand])
     info = analyse(dr, U, g.t)
-    inc, solv, coefs, kinds = _edges(info, [dr], g.symbols, cand, g.variable_coefficients,
-                                     g.param_zero)
+    inc, solv, coefs, kinds = _edges(info, [dr], g.symbols, np.array(cand, dtype=np.int64),
+                                     g.variable_coefficients, g.param_zero)
     for (le, v), c in coefs.items():
         g.coef[(new_index, v)] = c
         g.kinds[(new_index, v)] = kinds[(le, v)]

@@ -28,6 +28,7 @@ inverting one operation at a time, so a sympy round trip would add cost and noth
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 LINEAR_CONSTANT = "constant"
 LINEAR_PARAMETER = "parameter"
@@ -46,6 +47,27 @@ _INVERSE_UNARY = {
 }
 
 
+def linear_kinds(coef_is_const: np.ndarray, coef_value: np.ndarray,
+                 coef_has_dep: np.ndarray, *, variable_coefficients: bool = True
+                 ) -> np.ndarray:
+    """Solvability kinds (object array, None: not solvable) of *linear* occurrences.
+
+    Vectorised form of rule 1 for a whole set of coefficients: ``coef_is_const`` and
+    ``coef_value`` give the constant ones (solvable when nonzero), ``coef_has_dep`` whether a
+    non-constant coefficient depends on other unknowns (a variable coefficient) rather than
+    only on parameters. Parameter coefficients that vanish at the parameter values are
+    excluded by the caller, which has the values.
+    """
+    coef_is_const = np.asarray(coef_is_const, dtype=bool)
+    coef_has_dep = np.asarray(coef_has_dep, dtype=bool)
+    kinds = np.full(len(coef_is_const), None, dtype=object)
+    kinds[coef_is_const & (np.asarray(coef_value) != 0.0)] = LINEAR_CONSTANT
+    kinds[~coef_is_const & ~coef_has_dep] = LINEAR_PARAMETER
+    if variable_coefficients:
+        kinds[~coef_is_const & coef_has_dep] = LINEAR_VARIABLE
+    return kinds
+
+
 def classify_linear(coef_const: float | None, coef_dep: list[int], v: int,
                     coef_expr: ca.SX | None = None, *, variable_coefficients: bool = True
                     ) -> str | None:
@@ -53,16 +75,15 @@ def classify_linear(coef_const: float | None, coef_dep: list[int], v: int,
 
     ``coef_dep`` lists the unknowns the coefficient depends on; ``v`` itself in it means the
     occurrence is nonlinear, which this function does not decide (see :func:`invert`).
+    (A non-constant coefficient is never identically zero: CasADi folds ``0*x`` to 0, so
+    ``coef_expr`` is not needed and kept only for the signature.)
     """
     if v in coef_dep:
         return None
-    if coef_const is not None:
-        return LINEAR_CONSTANT if coef_const != 0.0 else None
-    if coef_expr is not None and coef_expr.is_zero():
-        return None
-    if not coef_dep:
-        return LINEAR_PARAMETER
-    return LINEAR_VARIABLE if variable_coefficients else None
+    const = coef_const is not None
+    return linear_kinds(np.array([const]), np.array([coef_const if const else np.nan]),
+                        np.array([bool(coef_dep)]),
+                        variable_coefficients=variable_coefficients)[0]
 
 
 def solvability(residual: ca.SX, v: ca.SX, coef_const: float | None, coef_dep: list[int],

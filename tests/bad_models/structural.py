@@ -231,9 +231,7 @@ CASES = [
          check=lambda e: e.extra_equations, tags=frozenset({"too_many_equations"})),
     Case("too_many_equations_counts_match_the_model", TooManyEquations, "compile", SSE,
          contains=("too many",), check=_headline_says("2 equations for 1 unknown"),
-         xfail="the counts in the message are those after alias elimination ('1 equations "
-               "for 0 unknowns' for a model with 2 equations and 1 unknown x), and say so "
-               "nowhere", tags=frozenset({"too_many_equations"})),
+         tags=frozenset({"too_many_equations"})),
     Case("too_few_equations", TooFewEquations, "compile", SSE,
          contains=("missing", "y", decl_line(TooFewEquations, "y"),
                    class_line(TooFewEquations)),
@@ -258,15 +256,10 @@ CASES = [
     Case("parallel_voltage_sources_names_both_sources", ParallelVoltageSources, "compile",
          SSE, contains=("s1", "s2", eq_line(ConstantVoltage, "self.v == self.V")),
          check=_extra_from("s1", "s2"),
-         xfail="the conflicting equations s1.v = s1.V and s2.v = s2.V were removed by alias "
-               "elimination and are not mentioned; only s2's 'v = p.v - n.v' is listed as "
-               "over-determined, under '1 equations for 1 unknowns'",
          tags=frozenset({"inconsistent_potentials"})),
     Case("two_fixed_flanges_names_both_flanges", TwoFixedRigidlyCoupled, "compile", SSE,
          contains=("a.flange", "b.flange", eq_line(Fixed, "self.flange.s == self.s0")),
          check=_extra_from("a", "b"),
-         xfail="neither Fixed's equation 'flange.s = s0' is named (removed by alias "
-               "elimination); the message lists the rod's equation and a.flange.f only",
          tags=frozenset({"inconsistent_potentials"})),
     Case("two_fixed_flanges_rigidly_coupled", TwoFixedRigidlyCoupled, "compile", SSE,
          contains=("structurally singular", "rod", eq_line(RigidRod, "flange_b.s ==")),
