@@ -418,3 +418,70 @@ def test_parameter_coefficient_zero_at_its_value_is_not_solved_for():
     res = m.simulate(0.1, n_points=3)
     # y = 0 (n[0] = 0), z = 2, x = -1: finite, not a division by n[0]
     assert res["x"][-1] == pytest.approx(-1.0) and res["z"][-1] == pytest.approx(2.0)
+
+
+def test_fast_sx_operators_match_casadi_and_are_restored():
+    # flattening routes SX arithmetic straight to SX.binary: same expressions as CasADi's
+    # own operators for every operand type, and the originals come back afterwards
+    import operator
+
+    from acausal.compiler.flatten import fast_sx_operators
+
+    x, v = ca.SX.sym("x"), ca.SX.sym("v", 3)
+    operands = [x, v, ca.SX(2.5), 3, 1.5, ca.DM(4.0), np.array([1.0, 2.0, 3.0]),
+                np.float64(0.5), True]
+    ops = [operator.add, operator.sub, operator.mul, operator.truediv, operator.eq]
+    saved = {n: ca.SX.__dict__.get(n) for n in ("__add__", "__radd__", "__eq__")}
+
+    def results():
+        out = []
+        for op in ops:
+            for a in (x, v):
+                for b in operands:
+                    for lhs, rhs in ((a, b), (b, a)):
+                        try:
+                            r = op(lhs, rhs)
+                        except Exception as exc:  # noqa: BLE001 - compared by type
+                            out.append(type(exc).__name__)
+                            continue
+                        out.append(str(r) if isinstance(r, ca.SX) else repr(type(r)))
+        return out
+
+    plain = results()
+    with fast_sx_operators():
+        assert ca.SX.__add__ is not saved["__add__"]
+        fast = results()
+    assert fast == plain
+    assert {n: ca.SX.__dict__.get(n) for n in saved} == saved
+
+
+def test_coefficients_varying_with_inputs_or_time_are_variable_coefficients():
+    # a coefficient with a top-level input or time in it changes during a run: it is a
+    # variable coefficient (permissive rule: solved by division; conservative: a residual)
+    from scipy.integrate import quad
+
+    from acausal.connectors import RealInput
+
+    class WithInput(Model):
+        u = RealInput()
+        x = Variable(start=0.0, fixed=True)
+
+        def equations(self):
+            yield (1.0 + self.u.u) * der(self.x) == 1.0
+
+    m = ac.compile(WithInput)
+    assert m.statistics.solvability == {"variable": 1}
+    assert m.simulate(1.0, params={"u.u": 1.0})["x"][-1] == pytest.approx(0.5, rel=1e-6)
+
+    class WithTime(Model):
+        x = Variable(start=0.0, fixed=True)
+
+        def equations(self):
+            yield (2.0 + ac.sin(ac.time)) * der(self.x) == 1.0
+
+    exact = quad(lambda t: 1.0 / (2.0 + np.sin(t)), 0.0, 2.0)[0]
+    for rule, stats in (("permissive", ([], {"variable": 1})), ("conservative", ([1], {}))):
+        m = ac.compile(WithTime, options=ac.CompileOptions(solvability=rule))
+        assert (m.statistics.linear_systems, m.statistics.solvability) == stats
+        x_end = m.simulate(2.0, rtol=1e-10, atol=1e-12)["x"][-1]
+        assert x_end == pytest.approx(exact, rel=1e-7)

@@ -23,9 +23,11 @@ that a consistent initial value must satisfy) and integrated with ``solve_ivp``.
   blocks evaluate their inner equations in order, every unknown is computed exactly once,
   and the index-1 system after Pantelides has a perfect matching (networkx Hopcroft-Karp).
 
-Bugs found are strict xfails with minimal reproductions; the electrical networks of the
-failing kind (loops and cut sets that only a numerical, not a structural, analysis can
-see: :func:`structurally_deceptive`) are excluded from the random draws meanwhile.
+Bugs found are strict xfails with minimal reproductions. Networks whose loops and cut
+sets only a numerical, not a structural, analysis can see (:func:`structurally_deceptive`,
+:func:`hidden_force_balance`) are found by the compiler's exact linear reduction
+(``compiler/linear_reduce.py``); they are part of the random draws, and
+``test_structurally_deceptive_circuits_match_nodal_analysis`` draws only such circuits.
 ``ACAUSAL_HYPOTHESIS_EXAMPLES=600`` runs many more (deterministic) examples.
 """
 
@@ -368,9 +370,9 @@ def floating_capacitor_loop(c: Circuit) -> bool:
     """Whether a loop of capacitors and voltage sources lies in a C/V sub-network that does
     not contain the ground.
 
-    acausal misses such loops (see ``test_floating_capacitor_loop_*``): its analysis is
-    structural, and the loop equations ``v_k = e_a - e_b`` with every node potential
-    unknown are structurally regular although numerically singular.
+    The loop equations ``v_k = e_a - e_b`` with every node potential unknown are
+    structurally regular although numerically singular: only the exact linear reduction
+    finds the loop (see ``test_floating_capacitor_loop_*``).
     """
     roots, members = _components(c, "CV")
     for r, branches in members.items():
@@ -393,8 +395,7 @@ def hidden_inductor_cut_set(c: Circuit) -> bool:
 
 
 def structurally_deceptive(c: Circuit) -> bool:
-    """Networks whose constraints a purely structural analysis cannot see (excluded from
-    the random tests until acausal handles them; the xfail tests keep them visible)."""
+    """Networks whose constraints a purely structural analysis cannot see."""
     return floating_capacitor_loop(c) or hidden_inductor_cut_set(c)
 
 
@@ -410,11 +411,8 @@ def _regular(sys_: Descriptor) -> bool:
     return sys_.regular(np.random.default_rng(7))
 
 
-@SETTINGS
-@given(circuits())
-def test_random_circuit_matches_nodal_analysis(c: Circuit):
+def _check_circuit_against_reference(c: Circuit) -> None:
     sys_, layout = circuit_descriptor(c)
-    assume(_regular(sys_) and not structurally_deceptive(c))
     red = shuffle(sys_)
     m = ac.compile(circuit_model(c))
     assert m.statistics.states == red.n_dynamic == graph_state_count(c)
@@ -433,10 +431,25 @@ def test_random_circuit_matches_nodal_analysis(c: Circuit):
 
 
 @SETTINGS
+@given(circuits())
+def test_random_circuit_matches_nodal_analysis(c: Circuit):
+    assume(_regular(circuit_descriptor(c)[0]))
+    _check_circuit_against_reference(c)
+
+
+@SETTINGS
+@given(circuits(max_extra=5))
+def test_structurally_deceptive_circuits_match_nodal_analysis(c: Circuit):
+    # one regular draw in about twenty is deceptive: keep only those
+    assume(structurally_deceptive(c) and _regular(circuit_descriptor(c)[0]))
+    _check_circuit_against_reference(c)
+
+
+@SETTINGS
 @given(circuits(kinds="RCV", weights=(1, 4, 2), min_dynamic=2, max_extra=5))
 def test_capacitor_loops_keep_the_right_number_of_states(c: Circuit):
     sys_, _ = circuit_descriptor(c)
-    assume(_regular(sys_) and not structurally_deceptive(c))
+    assume(_regular(sys_))
     expected = graph_state_count(c)
     assert expected == shuffle(sys_).n_dynamic
     n_c = sum(b.kind == "C" for b in c.branches)
@@ -447,7 +460,7 @@ def test_capacitor_loops_keep_the_right_number_of_states(c: Circuit):
 @given(circuits(kinds="RLI", weights=(1, 4, 2), min_dynamic=2, max_extra=5))
 def test_inductor_cut_sets_keep_the_right_number_of_states(c: Circuit):
     sys_, _ = circuit_descriptor(c)
-    assume(_regular(sys_) and not structurally_deceptive(c))
+    assume(_regular(sys_))
     expected = graph_state_count(c)
     assert expected == shuffle(sys_).n_dynamic
     assert ac.compile(circuit_model(c)).statistics.states == expected
@@ -465,12 +478,6 @@ def test_known_capacitor_loop_examples():
     assert ac.compile(circuit_model(across)).statistics.states == 0
 
 
-FLOATING = "capacitor loops away from ground are missed (structurally regular, numerically "\
-    "singular): one state too many, then InitializationError 'under-determined', or a " \
-    "cvodes/BDF failure with CasADi internals in the message"
-
-
-@pytest.mark.xfail(strict=True, reason=FLOATING)
 def test_floating_capacitor_loop_parallel_capacitors():
     # two capacitors in parallel between two nodes, each node to ground through a resistor
     c = Circuit(3, [Branch("I", 1, 0, 1.0), Branch("C", 1, 2, 1.0), Branch("C", 1, 2, 2.0),
@@ -481,7 +488,6 @@ def test_floating_capacitor_loop_parallel_capacitors():
     m.simulate(0.1)
 
 
-@pytest.mark.xfail(strict=True, reason=FLOATING)
 def test_floating_capacitor_loop_triangle():
     c = Circuit(4, [Branch("I", 1, 0, 1.0), Branch("C", 1, 2, 1.0), Branch("C", 2, 3, 1.0),
                     Branch("C", 3, 1, 1.0), Branch("R", 1, 0, 1.0), Branch("R", 2, 0, 1.0),
@@ -493,7 +499,6 @@ def test_floating_capacitor_loop_triangle():
         m.simulate(0.1, solver=solver)
 
 
-@pytest.mark.xfail(strict=True, reason=FLOATING)
 def test_floating_capacitor_loop_capacitor_across_floating_source():
     c = Circuit(3, [Branch("V", 1, 2, 1.0, 0.5), Branch("C", 1, 2, 1.0),
                     Branch("R", 1, 0, 1.0), Branch("R", 2, 0, 1.0)])
@@ -503,10 +508,6 @@ def test_floating_capacitor_loop_capacitor_across_floating_source():
     m.simulate(0.1)
 
 
-@pytest.mark.xfail(strict=True, reason="an inductor cut set hidden behind two parallel "
-                   "resistors is missed (one state too many, InitializationError "
-                   "'under-determined'); with the branches declared in another order it is "
-                   "found: the outcome depends on the declaration order")
 def test_hidden_inductor_cut_set():
     # node 1 joins three inductors to ground and two parallel resistors to node 2, which has
     # nothing else: the resistor currents cancel, so the inductor currents sum to zero
@@ -520,6 +521,19 @@ def test_hidden_inductor_cut_set():
     m.simulate(0.1)
 
 
+
+@pytest.mark.parametrize("current", [1.0, 0.0])
+def test_two_hidden_cut_sets_select_an_independent_state(current):
+    # found by hypothesis: the cut sets {2, 3} (L2, L3 and the source) and {1, 2, 3} (L1 and
+    # the source) fix l0.i = -I and l1.i + l2.i = -I; a structural matching may still pick
+    # l0.i as the state, which the reduced row-echelon form of the constraints rules out
+    c = Circuit(5, [Branch("L", 1, 0, 1.0), Branch("L", 2, 1, 1.0), Branch("L", 3, 1, 1.0),
+                    Branch("I", 4, 2, current), Branch("R", 2, 3, 1.0), Branch("R", 4, 0, 1.0)])
+    assert graph_state_count(c) == 1
+    m = ac.compile(circuit_model(c))
+    assert m.statistics.states == 1 and m.states != ["l0.i"]
+    _check_circuit_against_reference(c)
+
 def test_idas_algebraic_outputs():
     # regression: IDAS's z at the output points was off (v1.i by 5.2 of amplitude 6.3) while
     # the states were right; z is now re-solved from x at every output point
@@ -530,7 +544,10 @@ def test_idas_algebraic_outputs():
                     Branch("R", 0, 1, 1.0)])
     sys_, layout = circuit_descriptor(c)
     red = shuffle(sys_)
-    m = ac.compile(circuit_model(c))
+    # the linear reduction finds c4.v = -v1.v(t) and makes every step explicit (no z at all);
+    # without it v1.i stays algebraic, which is the case this regression test is about
+    assert ac.compile(circuit_model(c)).problem.z_names == []
+    m = ac.compile(circuit_model(c), options=ac.CompileOptions(linear_reduce=False))
     assert m.problem.z_names == ["v1.i"]
     res = m.simulate(STOP, solver="idas", n_points=N_POINTS, rtol=1e-10, atol=1e-12)
     pins = {0: float(res["c0.p.v"][0]), 1: float(res["v1.p.v"][0])}
@@ -600,8 +617,7 @@ def hidden_force_balance(mech: Mechanism) -> bool:
 
     Its net force is known (zero, or the constant forces acting on it), so the forces of
     those links add up to a known value at the node; that is found numerically, not
-    structurally, and acausal misses the constraint it implies (see
-    ``test_hidden_force_balance_*``). Excluded from the random draws meanwhile."""
+    structurally (see ``test_hidden_force_balance_*``)."""
     loaded = set(mech.masses) | set(mech.fixed)
     for j in range(mech.n_nodes):
         G = nx.MultiGraph()
@@ -715,7 +731,7 @@ def _position_names(mech: Mechanism) -> dict[int, str]:
 @given(mechanisms())
 def test_random_mechanism_matches_reference(mech: Mechanism):
     sys_ = mechanism_descriptor(mech)
-    assume(_regular(sys_) and not hidden_force_balance(mech))
+    assume(_regular(sys_))
     names = _position_names(mech)
     assume(len(names) == mech.n_nodes)  # every node has a component
     red = shuffle(sys_)
@@ -735,7 +751,7 @@ def test_random_mechanism_matches_reference(mech: Mechanism):
 @given(mechanisms(rod_weight=6))
 def test_rigidly_coupled_masses_keep_the_right_number_of_states(mech: Mechanism):
     sys_ = mechanism_descriptor(mech)
-    assume(_regular(sys_) and not hidden_force_balance(mech))
+    assume(_regular(sys_))
     assume(len(_position_names(mech)) == mech.n_nodes)
     assert ac.compile(mechanism_model(mech)).statistics.states == shuffle(sys_).n_dynamic
 
@@ -765,13 +781,6 @@ def _simulate_against_reference(mech: Mechanism, solver: str) -> None:
         assert_close(res[name], X[:, j], name)
 
 
-HIDDEN = ("a massless sub-assembly hanging from one node by two links is missed: the link "
-          "forces cancel numerically, not structurally")
-
-
-@pytest.mark.xfail(strict=True, reason=HIDDEN + "; with two dampers one state too many "
-                   "(damper1.flange_a.s and .flange_b.s); cvodes and BDF then end in a bare "
-                   "RuntimeError quoting CasADi ('acausal_zsolve', 'acausal_rhs')")
 def test_hidden_force_balance_parallel_dampers():
     # mass at node 0, spring to node 1, two dampers from node 1 to the free node 2
     mech = Mechanism(3, {0: 1.0}, [Link("spring", 1, 0, 1.0, 0.2), Link("damper", 2, 1, 1.0),
@@ -780,10 +789,6 @@ def test_hidden_force_balance_parallel_dampers():
     _simulate_against_reference(mech, "idas")
 
 
-@pytest.mark.xfail(strict=True, reason=HIDDEN + "; with a spring and a damper (a dangling "
-                   "Kelvin-Voigt element) the state count is right but spring0.f is chosen "
-                   "as a state: IDA_LSETUP_FAIL / CV_CONV_FAILURE at t = 0, a bare "
-                   "RuntimeError from BDF")
 @pytest.mark.parametrize("solver", ["idas", "cvodes", "BDF"])
 def test_hidden_force_balance_kelvin_voigt(solver):
     mech = Mechanism(3, {0: 1.0}, [Link("spring", 1, 0, 1.0, 0.2), Link("damper", 2, 1, 1.0),
@@ -842,7 +847,7 @@ def assert_plan_valid(m: ac.CompiledModel) -> None:
 @given(circuits(max_extra=5))
 def test_causal_plan_of_random_circuits_is_valid(c: Circuit):
     sys_, _ = circuit_descriptor(c)
-    assume(_regular(sys_) and not structurally_deceptive(c))
+    assume(_regular(sys_))
     assert_plan_valid(ac.compile(circuit_model(c)))
 
 
@@ -850,7 +855,7 @@ def test_causal_plan_of_random_circuits_is_valid(c: Circuit):
 @given(mechanisms(rod_weight=3))
 def test_causal_plan_of_random_mechanisms_is_valid(mech: Mechanism):
     sys_ = mechanism_descriptor(mech)
-    assume(_regular(sys_) and not hidden_force_balance(mech))
+    assume(_regular(sys_))
     assume(len(_position_names(mech)) == mech.n_nodes)
     assert_plan_valid(ac.compile(mechanism_model(mech)))
 

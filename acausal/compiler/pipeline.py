@@ -15,7 +15,7 @@ import casadi as ca
 from ..errors import Located, StructurallySingularError
 from .alias import AliasResult, eliminate_aliases
 from .blt import blt
-from .flatten import FlatSystem, _short, flatten
+from .flatten import FlatSystem, _short, flatten, paused_gc
 from .graph import (
     SymbolicGraph,
     build_graph,
@@ -24,6 +24,7 @@ from .graph import (
     parameter_zero_test,
 )
 from .index_reduction import PantelidesResult, StateSelection, dummy_derivatives, pantelides
+from .linear_reduce import reduce_linear
 from .matching import dulmage_mendelsohn, maximum_matching
 from .structure import UNMATCHED, Structure
 from .tearing import TornBlock, tear
@@ -39,12 +40,15 @@ class CompileOptions:
     alias : run alias elimination.
     tearing : tear algebraic loops (otherwise every loop variable is an iteration variable).
     index_reduction : run Pantelides and dummy derivatives.
+    linear_reduce : find constraints hidden in linear combinations of the constant-coefficient
+        equations (see :mod:`acausal.compiler.linear_reduce`).
     """
 
     solvability: str = "permissive"
     alias: bool = True
     tearing: bool = True
     index_reduction: bool = True
+    linear_reduce: bool = True
 
 
 @dataclass
@@ -125,12 +129,14 @@ def check_structure(g: SymbolicGraph, flat: FlatSystem, system: str = "model") -
         return
     dm = dulmage_mendelsohn(chain_inc, s.n_vars, eq_match, var_match, var_allowed=allowed)
     extra = [_located_eq(g, e) for e in dm.overdetermined_eqs]
+    hidden = [Located(f"{o.lhs} == {o.rhs}", o.component, _short(o.source))
+              for o in g.alias_sources(dm.overdetermined_eqs)]
     under = [_located_var(g, v) for v in dm.underdetermined_vars]
     n_eq = s.n_eqs
-    lines = [f"The {system} is structurally singular: {n_eq} equations for {n_chains} "
-             f"unknowns after alias elimination (each variable counted together with its "
-             f"derivatives; the flat model has {len(flat.equations)} equations and "
-             f"{sum(1 for v in flat.variables if v.kind != 'derivative')} variables)."]
+    lines = [f"The {system} is structurally singular: {len(flat.equations)} equations for "
+             f"{sum(1 for v in flat.variables if v.kind != 'derivative')} unknowns (each "
+             f"variable counted together with its derivatives; {n_eq} equations for "
+             f"{n_chains} unknowns after alias elimination)."]
     if n_eq > n_chains:
         lines[0] += f" There are {n_eq - n_chains} equation(s) too many."
     elif n_eq < n_chains:
@@ -142,6 +148,11 @@ def check_structure(g: SymbolicGraph, flat: FlatSystem, system: str = "model") -
         if dm.overdetermined_vars:
             lines.append("  ...for the variables: " + ", ".join(
                 g.variables[v].name for v in dm.overdetermined_vars[:12]))
+        if hidden:
+            lines.append("  ...after alias elimination substituted these equations into them "
+                         "(the conflict may be among them):")
+            lines.append(_fmt(hidden))
+            extra = extra + hidden
     if under:
         lines.append("Under-determined: no equation determines these variables "
                      "(best guess):")
@@ -170,6 +181,7 @@ def _is_linear_block(g: SymbolicGraph, eqs: list[int], vars_: list[int]) -> bool
     return ca.jacobian(ca.vertcat(*J.nonzeros()), V).nnz() == 0
 
 
+@paused_gc()
 def analyse_structure(flat: FlatSystem, options: CompileOptions | None = None
                       ) -> CausalSystem:
     """Run every structural pass on a flat system and return the causal plan."""
@@ -189,8 +201,14 @@ def analyse_structure(flat: FlatSystem, options: CompileOptions | None = None
                     variable_coefficients=opts.solvability == "permissive",
                     param_zero=parameter_zero_test([q.symbol for q in flat.parameters],
                                                    [q.value for q in flat.parameters],
-                                                   flat.time))
+                                                   flat.time,
+                                                   [u.symbol for u in flat.inputs]))
     timings["graph"] = _time.perf_counter() - t0
+
+    t0 = _time.perf_counter()
+    if opts.linear_reduce:
+        reduce_linear(g, flat)
+    timings["linear_reduce"] = _time.perf_counter() - t0
 
     t0 = _time.perf_counter()
     check_structure(g, flat)
