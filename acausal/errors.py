@@ -130,12 +130,14 @@ class SolverError(AcausalError):
 
     def __init__(self, message: str, *, time: float | None = None, solver: str = "",
                  solver_message: str = "", variables: list[str] | None = None,
-                 block: str = "", partial_result: object = None) -> None:
+                 block: str = "", partial_result: object = None,
+                 equations: list[str] | None = None) -> None:
         self.time = time
         self.solver = solver
         self.solver_message = solver_message
         self.variables = variables or []
         self.block = block
+        self.equations = equations or []
         self.partial_result = partial_result
         super().__init__(message)
 

@@ -49,19 +49,6 @@ ALPHA_OFFSET = 0.0                    # start at the design angle
 N_CELLS = 10
 
 
-def solver_options(solver: str) -> dict[str, float]:
-    """Extra integrator options: IDAS computes its consistent start towards the first output.
-
-    CasADi's IDAS runs the initial-condition calculation (``IDACalcIC``) towards its
-    ``first_time``, by default the end of the run; over a long run (60 s and more of this
-    model at 500 K) its line search then fails at t = 0 (``IDA_LINESEARCH_FAIL``).
-    ``first_time = 1`` (the first output point; acausal's integrator time is counted in
-    output intervals) gives the same trajectory where both work (within 0.003° of valve
-    angle for the chirp of ``aero_torque_transient.py``).
-    """
-    return {"first_time": 1.0} if solver.lower() == "idas" else {}
-
-
 @dataclass(frozen=True)
 class DesignPoint:
     """Steady operating point of the regulated pipe at the mean inlet pressure."""

@@ -99,7 +99,7 @@ def run(cells: int = tc.N_CELLS, stop: float = STOP_TIME, amplitude: float = AMP
         model = acausal.compile(tc.RegulatedPipe, tc.regulated_pipe_overrides(eq, n_cells=cells))
         results[label] = model.simulate(
             stop, solver=solver, rtol=rtol, atol=atol, output_interval=0.01,
-            chunk_wall_time=None, solver_options=tc.solver_options(solver),
+            chunk_wall_time=None,
             params={"valve.p_set": design.p_set, "valve.body.aero_scale": aero, **chirp})
         cpu[label] = time.process_time() - t0
     return {"design": design, "start": start, "chirp": chirp, "results": results,

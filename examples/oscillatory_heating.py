@@ -109,7 +109,7 @@ def run(cells: int = tc.N_CELLS, t_on: float = T_ON, stop: float = STOP_TIME,
     params = {"valve.p_set": design.p_set,
               **source_params(T_in, T_env, amplitude, frequency, t_on)}
     res = model.simulate(stop, solver=solver, rtol=rtol, atol=atol, output_interval=0.05,
-                         chunk_wall_time=None, solver_options=tc.solver_options(solver),
+                         chunk_wall_time=None,
                          params=params)
     return {"design": design, "params": params, "result": res,
             "cpu": time.process_time() - t0, "t_on": t_on, "cells": cells}

@@ -1,8 +1,8 @@
 """Solver and tolerance sensitivity of the two-valve test case (the paper's Figure 11).
 
 For IDAS, CVODES and scipy's BDF, LSODA and Radau the relative tolerance is swept from
-coarse to fine (atol = rtol·1e-2; CVODES also with a fixed atol = 1e-10, labelled
-``cvodes-atol1e-10``); the amplitude (peak-to-peak) and frequency of valve1's outlet pressure
+coarse to fine (atol = rtol·1e-2, per unit of each state's nominal value; ``NAME-atolX``
+fixes atol = X); the amplitude (peak-to-peak) and frequency of valve1's outlet pressure
 at the end of the run are plotted against the tolerance, and each solver's *required
 tolerance* is reported: the largest tolerance from which on (down to the finest) amplitude and
 frequency match the finest IDAS run within 1 %, with the wall time of that run. The explicit
@@ -15,14 +15,15 @@ Run::
 
 Writes ``solver_sensitivity.csv``, ``amplitude_vs_tol.png`` and ``frequency_vs_tol.png``
 into ``--out`` (default ``out/solver_sensitivity``). ``--quick``: 5 cells, 10 s (amplitude
-over the last 5 s, the first slips; too short for a frequency), IDAS and CVODES with
-atol = 1e-10 at rtol 1e-4 and 1e-5, RK45 with a 10 s guard (CVODES costs ~3 s of wall time per
+over the last 5 s, the first slips; too short for a frequency), IDAS and CVODES at rtol
+1e-4 and 1e-5, RK45 with a 10 s guard (CVODES costs ~3 s of wall time per
 simulated second here, ~10x IDAS, so the quick form cannot afford more).
 
-Finding (CVODES): with atol = rtol·1e-2 ≥ 1e-8, CVODES's error test (states only, one atol
-for all of them) does not control the small states (bristle deflection ~1e-5 m, piston
-position and velocity), and the trajectory leaves for another, larger cycle; atol ≈ 1e-10
-gives the IDAS cycle.
+Finding (CVODES): with one absolute tolerance for all states (atol = rtol·1e-2 ≥ 1e-8)
+CVODES's error test did not control the small states (bristle deflection ~1e-5 m, piston
+position and velocity) and the trajectory left for another, larger cycle (atol ≈ 1e-10 was
+needed). With the absolute tolerance scaled by the states' nominal values (``simulate``'s
+``atol``) it gives the IDAS cycle at atol = rtol·1e-2.
 """
 
 from __future__ import annotations
@@ -38,10 +39,10 @@ import _paper_common as pc  # noqa: I001  (puts this folder on sys.path)
 
 pc.by_value(sys.modules[__name__])
 
-SOLVERS = ["idas", "cvodes", "cvodes-atol1e-10", "BDF", "LSODA", "Radau"]
+SOLVERS = ["idas", "cvodes", "BDF", "LSODA", "Radau"]
 RTOLS = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7]
 EXPLICIT = ["RK45", "DOP853"]
-SOLVERS_QUICK = ["idas", "cvodes-atol1e-10"]
+SOLVERS_QUICK = ["idas", "cvodes"]
 RTOLS_QUICK = [1e-4, 1e-5]
 EXPLICIT_QUICK = ["RK45"]
 MATCH = 0.01

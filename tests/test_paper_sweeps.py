@@ -54,11 +54,11 @@ def test_solver_sensitivity_quick(tmp_path, capsys):
     mod = load("solver_sensitivity")
     assert mod.main(["--quick", "--out", str(tmp_path), "--no-progress"]) == 0
     df = mod.main.result["df"]
-    imp = df[df["solver"].isin(["idas", "cvodes-atol1e-10"])]
+    imp = df[df["solver"].isin(["idas", "cvodes"])]
     assert (imp["status"] == "ok").all(), imp["error"].tolist()
     finest = imp[imp["rtol"] == imp["rtol"].min()].set_index("solver")["amplitude"]
     assert finest["idas"] > 0.05 * 2e5                     # the slips have begun
-    assert finest["cvodes-atol1e-10"] == pytest.approx(finest["idas"], rel=0.03)
+    assert finest["cvodes"] == pytest.approx(finest["idas"], rel=0.03)
     exp = df[df["solver"] == "RK45"].iloc[0]
     assert exp["status"] == "error"
     assert exp["error"].startswith("SolverError")           # acausal.errors.SolverError

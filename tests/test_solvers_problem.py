@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+import acausal as ac
 from acausal.errors import ParameterError
 from acausal.solvers import DAEProblem, simulate
 from acausal.solvers import examples as ex
@@ -44,6 +45,8 @@ def test_given_output_names_win_over_completion():
     ({"outputs": {"y": ca.SX.sym("free")}}, "other than t, x, z, p"),
     ({"inputs": ["nope"]}, "inputs not among p_names"),
     ({"p_names": ["x"]}, "names used twice"),
+    ({"x_nominal": [0.0]}, r"x_nominal must be positive and finite: \['x'\]"),
+    ({"x_nominal": [1.0, 2.0]}, "x_nominal has 2 entries"),
 ])
 def test_invalid_problems_are_rejected_with_a_reason(over, match):
     with pytest.raises(ValueError, match=match):
@@ -93,3 +96,27 @@ def test_parameter_bounds_are_enforced():
         simulate(P, 1.0, params={"a": -2.0})
     unbounded = _tiny(p_min=[np.nan])
     assert unbounded.parameter_vector({"a": -5.0})[0] == -5.0
+
+
+def test_nominal_values_default_to_one_and_come_from_the_declarations():
+    np.testing.assert_array_equal(_tiny().x_nominal, [1.0])
+    np.testing.assert_array_equal(_tiny(x_nominal=[np.nan]).x_nominal, [1.0])
+    np.testing.assert_array_equal(_tiny(x_nominal=[-1e5]).x_nominal, [1e5])
+    P = _tiny(x_nominal=[1e-3])
+    Q = pickle.loads(pickle.dumps(P))
+    np.testing.assert_array_equal(Q.x_nominal, [1e-3])
+    assert Q.uid == P.uid != _tiny().uid  # the tolerances, and so the results, differ
+
+    class Scaled(ac.Model):
+        p = ac.Variable(start=3e5, fixed=True, nominal=1e5)
+        z = ac.Variable(start=1e-5, fixed=True, nominal=1e-5)
+        w = ac.Variable(start=0.0, fixed=True)  # no nominal: 1
+
+        def equations(self):
+            yield ac.der(self.p) == -(self.p - 2e5)
+            yield ac.der(self.z) == -self.z
+            yield ac.der(self.w) == self.z
+
+    m = ac.compile(Scaled)
+    nominal = dict(zip(m.problem.x_names, m.problem.x_nominal))
+    assert nominal == {"p": 1e5, "z": 1e-5, "w": 1.0}

@@ -6,6 +6,7 @@ import os
 import re
 import shutil
 import signal
+import sys
 import threading
 import time
 
@@ -80,6 +81,37 @@ def test_idas_starts_a_dae_whose_algebraic_variable_moves_at_t0_with_tight_toler
     exact = (np.cos(2 * np.pi * res.time) - 1) / (4 * np.pi)
     assert np.max(np.abs(res["l1.i"] - exact)) < 1e-8
     np.testing.assert_allclose(res["l1.v"], -np.sin(2 * np.pi * res.time) / 2, atol=1e-9)
+
+
+def _badly_scaled(nominal: bool) -> DAEProblem:
+    """A pressure p' = -(p - 2e5), p(0) = 3e5 Pa, next to an oscillator of amplitude 1e-5 m
+    (z'' = -(2 pi)^2 z): ten orders of magnitude apart, exact solutions known."""
+    t = ca.SX.sym("time")
+    p, z, v = (ca.SX.sym(n) for n in ("tank.p", "piston.z", "piston.v"))
+    return DAEProblem(t=t, x=ca.vertcat(p, z, v), z=E, p=E,
+                      ode=ca.vertcat(-(p - 2e5), v, -(2 * np.pi) ** 2 * z), alg=E,
+                      x_names=["tank.p", "piston.z", "piston.v"], z_names=[], p_names=[],
+                      p_values=[], x_start=[3e5, 1e-5, 0.0], z_start=[], outputs={},
+                      x_nominal=[1e5, 1e-5, 1e-4] if nominal else None)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_nominal_values_scale_the_absolute_tolerance_of_each_state(solver):
+    """atol = 1e-6 suits the pressure but is a tenth of the oscillator's amplitude: unscaled
+    the oscillator is not controlled at all (errors of 5-190 % of its amplitude); with the
+    nominal values its absolute tolerance is 1e-11 m and it is accurate."""
+
+    def errors(res):
+        z = 1e-5 * np.cos(2 * np.pi * res.time)
+        p = 2e5 + 1e5 * np.exp(-res.time)
+        return (np.max(np.abs(res["piston.z"] - z)) / 1e-5,
+                np.max(np.abs(res["tank.p"] - p)) / 1e5)
+
+    kw = dict(rtol=1e-6, atol=1e-6, n_points=201)
+    ez_scalar, _ = errors(simulate(_badly_scaled(False), 10.0, solver, **kw))
+    ez, ep = errors(simulate(_badly_scaled(True), 10.0, solver, **kw))
+    assert ez_scalar > 2e-2
+    assert ez < 1e-3 and ep < 1e-6
 
 
 def test_every_solver_agrees_on_a_smooth_nonlinear_model():
@@ -208,7 +240,7 @@ def _draining_tank() -> DAEProblem:
                       name="Tank")
 
 
-@pytest.mark.parametrize("solver", ["idas", "BDF"])
+@pytest.mark.parametrize("solver", SOLVERS)
 def test_nan_produced_mid_run_raises_evaluation_error_naming_the_variable(solver):
     with pytest.raises(EvaluationError) as info:
         simulate(_draining_tank(), 1.0, solver)
@@ -228,7 +260,7 @@ def _vanishing_root() -> DAEProblem:
                       block_of_z={"orifice.q": "nonlinear system of size 1 in orifice"})
 
 
-@pytest.mark.parametrize("solver", ["cvodes", "idas", "BDF"])
+@pytest.mark.parametrize("solver", SOLVERS)
 @pytest.mark.parametrize("feeds_the_ode", [True, False])
 def test_a_torn_block_without_solution_is_named_in_the_solver_error(solver, feeds_the_ode):
     P = _vanishing_root()
@@ -236,10 +268,10 @@ def test_a_torn_block_without_solution_is_named_in_the_solver_error(solver, feed
         P = DAEProblem(t=P.t, x=P.x, z=P.z, p=E, ode=ca.SX(1.0), alg=P.alg,
                        x_names=P.x_names, z_names=P.z_names, p_names=[], p_values=[],
                        x_start=[0.0], z_start=[1.0], outputs={}, block_of_z=P.block_of_z)
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: the machine may be loaded
     with pytest.raises(SolverError) as info:
         simulate(P, 2.0, solver)
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
     err = info.value
     assert 0.95 < err.time < 1.05
     assert "nonlinear system of size 1 in orifice" in err.block
@@ -249,6 +281,56 @@ def test_a_torn_block_without_solution_is_named_in_the_solver_error(solver, feed
     quoted = [float(x) for x in re.findall(r"\bt = ([-+]?[0-9.]+(?:e[-+]?[0-9]+)?)",
                                            str(err))]
     assert quoted and all(0.0 <= q <= 2.0 for q in quoted)  # model times, not normalized
+
+
+def _fold_at_start() -> DAEProblem:
+    """x' = 1, v' = q with q^2 = x, x(0) = 0: the torn block sits on its fold at the start
+    (d(q^2 - x)/dq = 0), where neither Newton nor the implicit-function derivative works."""
+    t, x, v, q = (ca.SX.sym(n) for n in ("time", "x", "v", "valve.q"))
+    return DAEProblem(t=t, x=ca.vertcat(x, v), z=q, p=E, ode=ca.vertcat(1.0, q),
+                      alg=q**2 - x, x_names=["x", "v"], z_names=["valve.q"], p_names=[],
+                      p_values=[], x_start=[0.0, 0.0], z_start=[0.0], outputs={},
+                      fixed={"x": 0.0, "v": 0.0}, residual_names=["valve law"],
+                      block_of_z={"valve.q": "nonlinear system of size 1 in valve"})
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_a_singular_torn_block_at_the_start_is_named_with_its_equations(solver):
+    with pytest.raises(SolverError) as info:
+        simulate(_fold_at_start(), 1.0, solver)
+    err = info.value
+    assert err.time == 0.0 and "valve.q" in err.variables
+    assert err.block == "nonlinear system of size 1 in valve"
+    assert err.equations == ["valve law"]
+    assert "its Jacobian with respect to valve.q is singular at t = 0" in str(err)
+    assert "residual equations: valve law" in str(err)
+    assert "casadi" not in str(err).lower() and ".cpp" not in str(err)
+
+
+def test_failure_time_is_exact_on_worker_threads_running_at_once():
+    """SUNDIALS's "At t = ..." is captured per thread: two runs failing concurrently each
+    get their own failure time, and sys.stderr is restored afterwards."""
+    stderr = sys.stderr
+    errors: dict[str, BaseException] = {}
+    barrier = threading.Barrier(2)
+
+    def run(solver: str) -> None:
+        barrier.wait()
+        try:
+            simulate(ex.blow_up(), 2.0, solver, n_points=11)
+        except SolverError as exc:
+            errors[solver] = exc
+
+    threads = [threading.Thread(target=run, args=(s,)) for s in ("idas", "cvodes")]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert sorted(errors) == ["cvodes", "idas"]
+    for err in errors.values():
+        assert abs(err.time - 1.0) < 0.01, err.time  # not the last output point, 0.8
+        assert err.partial_result.time[-1] == pytest.approx(0.8)
+    assert sys.stderr is stderr
 
 
 def test_nan_at_the_start_raises_evaluation_error_naming_the_variables():

@@ -137,6 +137,8 @@ def generate(cs: CausalSystem):
         z_names=[g.variables[v].name for v in z_idx],
         p_names=p_names, p_values=p_values,
         x_start=np.array([start_of(g.variables[v]) for v in states], float),
+        x_nominal=np.array([np.nan if g.variables[v].nominal is None else g.variables[v].nominal
+                            for v in states], float),
         z_start=np.array([start_of(g.variables[v]) for v in z_idx], float),
         outputs=outputs, fixed=fixed,
         initial_equations=ca.vertcat(*init_e) if init_e else ca.SX(0, 1),

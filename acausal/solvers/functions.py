@@ -18,7 +18,10 @@ parameters (``dx/dtau = h * ode``). The output grid of an integrator is then ``t
 ..., k``, so one integrator object per chunk length ``k`` serves every chunk, start time,
 stop time and output interval: changing any of them does not build anything. The ODE-form
 oracle takes the guess of the algebraic variables as a further parameter, refreshed at
-every chunk.
+every chunk. The oracles also work on scaled states ``x = scale * x_scaled``, the scale
+being one more parameter: CasADi's SUNDIALS integrators take one scalar absolute
+tolerance, which on the scaled states is the per-state tolerance ``atol * scale_i`` (see
+:func:`~acausal.solvers.simulate`, where the scale is the states' nominal values).
 
 With ``codegen=True`` the SX functions are generated as C, compiled and loaded as
 external functions (see :mod:`acausal.solvers.codegen`); rootfinders, which CasADi cannot
@@ -115,8 +118,9 @@ class ProblemFunctions:
         ``(t, x, z, p) -> (ode, alg)``, plain SX (used for checks and diagnosis).
     idas_oracle, cvodes_oracle : casadi.Function
         Integrator oracles with CasADi's DAE signature ``(t, x, z, p, u) -> (ode, alg,
-        quad, zero)`` in normalized time. Their ``p`` is ``[p; t_offset; h]`` for IDAS
-        and ``[p; t_offset; h; z_guess]`` for CVODES.
+        quad, zero)`` in normalized time and on scaled states ``x / scale``. Their ``p`` is
+        ``[p; t_offset; h; scale]`` for IDAS and ``[p; t_offset; h; scale; z_guess]`` for
+        CVODES.
     rhs : casadi.Function
         ``(t, x, p, z_guess) -> (xdot, z)``: the ODE form for scipy (NaN where a torn
         block has no solution).
@@ -163,36 +167,33 @@ class ProblemFunctions:
     def _compile(self, f: ca.Function) -> ca.Function:
         return compile_function(f) if self.codegen else f
 
-    def _shifted(self) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX]:
-        """(t_offset, h, h * ode, alg) in normalized time ``t = t_offset + h * tau``."""
-        P = self.problem
-        toff, h = ca.SX.sym("t_offset"), ca.SX.sym("h")
-        ode_s, alg_s = ca.substitute([P.ode, P.alg], [P.t], [toff + h * P.t])
-        return toff, h, h * ode_s, alg_s
-
     @property
     def idas_oracle(self) -> ca.Function:
         def build() -> ca.Function:
             P, e = self.problem, ca.SX(0, 1)
-            toff, h, ode_s, alg_s = self._shifted()
+            toff, h = ca.SX.sym("t_offset"), ca.SX.sym("h")
+            xs, scale = ca.SX.sym("x_scaled", self.nx), ca.SX.sym("x_scale", self.nx)
+            ode_s, alg_s = ca.substitute([P.ode, P.alg], [P.t, P.x],
+                                         [toff + h * P.t, scale * xs])
             return self._compile(ca.Function(
-                "acausal_dae_oracle", [P.t, P.x, P.z, ca.vertcat(P.p, toff, h), e],
-                [ode_s, alg_s, e, e], ca.dyn_in(), ca.dyn_out()))
+                "acausal_dae_oracle", [P.t, xs, P.z, ca.vertcat(P.p, toff, h, scale), e],
+                [h * ode_s / scale, alg_s, e, e], ca.dyn_in(), ca.dyn_out()))
         return self._get("idas_oracle", build)
 
     @property
     def cvodes_oracle(self) -> ca.Function:
-        if self.nz == 0:  # [p; t_offset; h; z_guess] is [p; t_offset; h]: same function
+        if self.nz == 0:  # [p; t_offset; h; scale; z_guess] without z_guess: the same
             return self.idas_oracle
 
         def build() -> ca.Function:
-            tm, xm = ca.MX.sym("t"), ca.MX.sym("x", self.nx)
+            tm, xm = ca.MX.sym("t"), ca.MX.sym("x_scaled", self.nx)
             pm, zg = ca.MX.sym("p", self.np), ca.MX.sym("z_guess", self.nz)
             toffm, hm, em = ca.MX.sym("t_offset"), ca.MX.sym("h"), ca.MX(0, 1)
+            scale = ca.MX.sym("x_scale", self.nx)
             ts = toffm + hm * tm
-            xd_s = hm * self._ode_form(zg, ts, xm, pm)[0]
+            xd_s = hm * self._ode_form(zg, ts, scale * xm, pm)[0] / scale
             return ca.Function("acausal_ode_oracle",
-                               [tm, xm, em, ca.vertcat(pm, toffm, hm, zg), em],
+                               [tm, xm, em, ca.vertcat(pm, toffm, hm, scale, zg), em],
                                [xd_s, em, em, em], ca.dyn_in(), ca.dyn_out())
         return self._get("cvodes_oracle", build)
 

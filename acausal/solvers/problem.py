@@ -118,6 +118,12 @@ class DAEProblem:
     p_min, p_max : numpy.ndarray, optional
         Bounds of the parameters (``min=``/``max=`` of their declarations; -inf/inf or NaN
         for none). Values outside them are rejected by :meth:`parameter_vector`.
+    x_nominal : numpy.ndarray, optional
+        Nominal magnitudes of the states (``nominal=`` of their declarations; 1 where NaN
+        or not given; the sign is ignored, 0 is rejected). The integrators use
+        ``atol * x_nominal[i]`` as the absolute tolerance of state ``i``. No default is
+        derived from the start values: a start value is often 0 or an arbitrary guess,
+        and a small one would tighten the tolerance without reason.
 
     Notes
     -----
@@ -149,6 +155,7 @@ class DAEProblem:
     name: str = "model"
     p_min: np.ndarray | None = None
     p_max: np.ndarray | None = None
+    x_nominal: np.ndarray | None = None
 
     # ------------------------------------------------------------------ construction
     def __post_init__(self) -> None:
@@ -186,6 +193,14 @@ class DAEProblem:
             bound[np.isnan(bound)] = default
             setattr(self, what, bound)
         self.x_start = _as_array(self.x_start, nx, "x_start")
+        nominal = (np.ones(nx) if self.x_nominal is None
+                   else _as_array(self.x_nominal, nx, "x_nominal").copy())
+        nominal[np.isnan(nominal)] = 1.0
+        nominal = np.abs(nominal)
+        if not np.all((nominal > 0) & np.isfinite(nominal)):
+            bad = [n for n, v in zip(self.x_names, nominal) if not 0 < v < np.inf]
+            raise ValueError(f"DAEProblem.x_nominal must be positive and finite: {bad}")
+        self.x_nominal = nominal
         self.z_start = _as_array(self.z_start, nz, "z_start")
 
         outputs: dict[str, ca.SX] = {}
@@ -281,7 +296,7 @@ class DAEProblem:
         """Content hash of the problem, stable across processes (used to cache per worker)."""
         if self._uid is None:
             h = hashlib.sha256(self._packed.serialize().encode())
-            for arr in (self.p_values, self.x_start, self.z_start):
+            for arr in (self.p_values, self.x_start, self.z_start, self.x_nominal):
                 h.update(arr.tobytes())
             h.update(repr((self.x_names, self.z_names, self.p_names, list(self.outputs),
                            sorted(self.fixed.items()), sorted(self.guesses.items()),
@@ -353,7 +368,7 @@ class DAEProblem:
         state = {k: getattr(self, k) for k in (
             "x_names", "z_names", "p_names", "p_values", "x_start", "z_start", "fixed",
             "guesses", "inputs", "residual_names", "block_of_z", "initial_equation_names",
-            "name", "p_min", "p_max")}
+            "name", "p_min", "p_max", "x_nominal")}
         state["_packed_text"] = self._packed.serialize()
         state["_output_names"] = list(self.outputs)
         state["_uid"] = self._uid

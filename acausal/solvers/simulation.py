@@ -40,11 +40,15 @@ interval builds nothing new as long as the number of output points stays the sam
 
 Failures
 --------
-A failure is reported where the integrator stopped (from SUNDIALS's own message; its
-``tcur`` statistic can be stale), with the result up to the last output point before it.
-Failures caused by NaN or infinity raise :class:`~acausal.errors.EvaluationError` naming the
-outputs that are not finite at the state extrapolated from the last output point; torn
-blocks that have no solution there are named in a :class:`~acausal.errors.SolverError`.
+A failure is reported where the integrator stopped (from SUNDIALS's own message, captured
+per thread; its ``tcur`` statistic can be stale), with the result up to the last output
+point before it. Failures caused by NaN or infinity raise
+:class:`~acausal.errors.EvaluationError` naming the outputs that are not finite at the state
+extrapolated from the last output point; every solver counts as NaN-caused a failure after
+a non-finite right-hand side (the scipy methods would otherwise only say that the step size
+became too small). Torn blocks that have no solution there, or whose Jacobian with respect
+to their tearing variables is singular where the run stopped, are named with their
+residual equations in a :class:`~acausal.errors.SolverError`.
 Runs that stop making progress end promptly: CVODES has a step-size floor of 1e-12 output
 intervals, scipy methods stop after 20 steps that do not advance time (LSODA would go on
 with h = 0), and ``max_steps``/``max_wall_time`` bound everything else.
@@ -264,11 +268,78 @@ def _check_start(fns: ProblemFunctions, t0: float, x0: np.ndarray, z0: np.ndarra
 
 @dataclass
 class _Diagnosis:
-    """What a failed run points at: suspects, torn blocks, outputs that become NaN."""
+    """What a failed run points at: suspects, torn blocks (with their tearing variables,
+    residual equations, and whether their Jacobian is singular), outputs that become NaN."""
 
     variables: list[str]
-    block: str
+    blocks: dict[str, list[str]]
     nan_outputs: list[str]
+    equations: list[str]
+    singular: list[str]
+
+    @property
+    def block(self) -> str:
+        """The descriptions of the torn blocks, ``; ``-separated."""
+        return "; ".join(self.blocks)
+
+    def block_text(self, t: float) -> str:
+        """The torn blocks for a message: descriptions, singularity, residual equations."""
+        if not self.blocks:
+            return ""
+        parts = []
+        for desc, tearing in self.blocks.items():
+            if desc in self.singular:
+                desc += (f" (its Jacobian with respect to {', '.join(tearing)} is singular "
+                         f"at t = {t:.6g})")
+            parts.append(desc)
+        shown = self.equations[:_MAX_EQUATIONS_SHOWN]
+        more = len(self.equations) - len(shown)
+        return (f"; torn block: {'; '.join(parts)}; residual equations: {'; '.join(shown)}"
+                + (f" and {more} more" if more > 0 else ""))
+
+
+_MAX_EQUATIONS_SHOWN = 6
+
+
+def _singular_blocks(fns: ProblemFunctions, t: float, x: np.ndarray, z: np.ndarray,
+                     p: np.ndarray) -> list[str]:
+    """Tearing variables of the torn blocks whose Jacobian ``d residuals / d tearing
+    variables`` is singular (or not finite) at one point.
+
+    The code generator lists a block's residuals at the positions of its tearing
+    variables, so a block is the square sub-matrix on the indices of its variables.
+    """
+    P = fns.problem
+    if not P.n_z:
+        return []
+    try:
+        with np.errstate(all="ignore"):
+            J = np.asarray(fns.alg_jac_z(z, t, x, p).full(), float)
+    except RuntimeError:
+        return []
+    groups: dict[str, list[int]] = {}
+    for j, n in enumerate(P.z_names):
+        groups.setdefault(P.block_of_z.get(n, f"algebraic system of {n}"), []).append(j)
+    bad: list[str] = []
+    for idx in groups.values():
+        sub = J[np.ix_(idx, idx)]
+        if np.all(np.isfinite(sub)):
+            sv = np.linalg.svd(sub, compute_uv=False)
+            if sv[-1] > 1e-12 * sv[0] and sv[0] > 0:
+                continue
+        bad += [P.z_names[j] for j in idx]
+    return bad
+
+
+def _values(f: Any, n: int, *args: Any) -> np.ndarray:
+    """``f(*args)`` as a flat array, NaN (length `n`) where the CasADi evaluation fails: a
+    rootfinder whose linear solver meets a singular matrix raises instead of returning.
+    The diagnosis of a failure must not fail itself."""
+    try:
+        with np.errstate(all="ignore"):
+            return np.asarray(f(*args), float).ravel()
+    except RuntimeError:
+        return np.full(n, np.nan)
 
 
 def _diagnose(fns: ProblemFunctions, t_last: float, x: np.ndarray, z: np.ndarray | None,
@@ -291,15 +362,15 @@ def _diagnose(fns: ProblemFunctions, t_last: float, x: np.ndarray, z: np.ndarray
         order = np.argsort(-np.abs(x) / scale, kind="stable")
         suspects = [P.x_names[i] for i in order[:3]]
     xs = np.where(np.isfinite(x), x, P.x_start)
-    with np.errstate(all="ignore"):
-        if P.n_z:
-            zl = z if z is not None and np.all(np.isfinite(z)) else \
-                np.asarray(fns.z_solver(P.z_start, t_last, xs, p)).ravel()
-            if not np.all(np.isfinite(zl)):
-                zl = P.z_start.copy()
-        else:
-            zl = np.zeros(0)
-        xdot = np.asarray(fns.dae(t_last, xs, zl, p)[0]).ravel()
+    nz = P.n_z
+    if nz:
+        zl = z if z is not None and np.all(np.isfinite(z)) else \
+            _values(fns.z_solver, nz, P.z_start, t_last, xs, p)
+        if not np.all(np.isfinite(zl)):
+            zl = P.z_start.copy()
+    else:
+        zl = np.zeros(0)
+    xdot = _values(lambda *a: fns.dae(*a)[0], P.n_x, t_last, xs, zl, p)
     if not np.all(np.isfinite(xdot)):
         xdot = np.zeros_like(xs)
     bad_z: list[str] = []
@@ -308,28 +379,40 @@ def _diagnose(fns: ProblemFunctions, t_last: float, x: np.ndarray, z: np.ndarray
     out_all = fns.outputs_all() if names else None
     for t in sorted({float(tp) for tp in probes if tp >= t_last}):
         xe = xs + (t - t_last) * xdot
-        with np.errstate(all="ignore"):
-            if P.n_z:
-                ze = np.asarray(fns.z_solver(zl, t, xe, p)).ravel()
-                if not np.all(np.isfinite(ze)):
-                    zi = np.asarray(fns._rootfinder(zl, t, xe, p)).ravel()
-                    r = np.asarray(fns.alg_of_z(zi, t, xe, p)).ravel()
+        if nz:
+            ze = _values(fns.z_solver, nz, zl, t, xe, p)
+            if not np.all(np.isfinite(ze)):
+                zi = _values(fns._rootfinder, nz, zl, t, xe, p)
+                r = _values(fns.alg_of_z, nz, zi, t, xe, p)
+                with np.errstate(invalid="ignore"):
                     rows = np.flatnonzero(~(np.abs(r) <= 1e-6 * (1 + np.abs(zi))))
-                    bad_z = [P.z_names[j] for j in (rows if rows.size else range(P.n_z))]
-                    break
-            else:
-                ze = np.zeros(0)
-            if out_all is not None:
-                vals = np.asarray(out_all(t, xe, ze, p)).ravel()
-                nan_outputs = [names[i] for i in np.flatnonzero(~np.isfinite(vals))]
-                if nan_outputs:
-                    break
-    if torn and not bad_z:
-        bad_z = list(P.z_names)
-    blocks = list(dict.fromkeys(P.block_of_z.get(n, f"algebraic system of {n}")
-                                for n in bad_z))
-    return _Diagnosis(suspects + [n for n in bad_z if n not in suspects], "; ".join(blocks),
-                      nan_outputs)
+                bad_z = [P.z_names[j] for j in (rows if rows.size else range(nz))]
+                break
+        else:
+            ze = np.zeros(0)
+        if out_all is not None:
+            vals = _values(out_all, len(names), t, xe, ze, p)
+            nan_outputs = [names[i] for i in np.flatnonzero(~np.isfinite(vals))]
+            if nan_outputs:
+                break
+    # A torn block that is singular where the run stopped: the Newton iteration (IDAS,
+    # CVODES) or the implicit-function derivative (the Jacobians of the ODE form) fails.
+    singular = _singular_blocks(fns, t_last, xs, zl, p) if P.n_z and not nan_outputs else []
+    if not bad_z:
+        bad_z = singular or (list(P.z_names) if torn else [])
+    def block_of(n: str) -> str:
+        return P.block_of_z.get(n, f"algebraic system of {n}")
+
+    blocks: dict[str, list[str]] = {}
+    for n in bad_z:
+        blocks.setdefault(block_of(n), [])
+    for n in P.z_names:
+        if block_of(n) in blocks:
+            blocks[block_of(n)].append(n)
+    equations = [P.residual_names[j] for j, n in enumerate(P.z_names) if block_of(n) in blocks]
+    singular_blocks = list(dict.fromkeys(block_of(n) for n in singular if n in bad_z))
+    return _Diagnosis(suspects + [n for n in bad_z if n not in suspects], blocks,
+                      nan_outputs, equations, singular_blocks)
 
 
 class _Run:
@@ -365,6 +448,11 @@ def _casadi_options(solver: str, rtol: float, atol: float, max_step: float | Non
         # with dz/dt = 0, and with tight tolerances the error test on z then fails at t0
         # for every step size (two inductors in series driven by a sine, rtol = 1e-10).
         opts["suppress_algebraic"] = True
+        # IDACalcIC aims at CasADi's first_time, by default the end of the run: over a long
+        # run its line search can fail at t = 0 (IDA_LINESEARCH_FAIL, the regulated pipe of
+        # examples/_transient_common.py at 500 K over 60 s). Aim at the first output point
+        # (the integrator's time counts output intervals).
+        opts["first_time"] = 1.0
     else:
         # Steps below 1e-12 output intervals (the time here is normalized) mean no progress;
         # without a floor CVODES crawls towards a point where the model has no solution
@@ -389,13 +477,56 @@ def _model_times(text: str, t_offset: float, dt: float) -> str:
     return re.sub(r"\bh = " + _NUMBER, lambda m: f"h = {dt * float(m.group(1)):.3g}", text)
 
 
+class _ThreadStderr:
+    """A stand-in for sys.stderr that sends the writes of registered threads to their own
+    buffers and everything else to the stream it replaced.
+
+    CasADi prints SUNDIALS's messages through ``sys.stderr`` of the calling thread's
+    interpreter, and sys.stderr is global: swapping it per call (``redirect_stderr``) would
+    race with other threads. One shared proxy with per-thread buffers does not.
+    """
+
+    def __init__(self, target: Any) -> None:
+        self.target = target
+        self.buffers: dict[int, io.StringIO] = {}
+
+    def write(self, text: str) -> int:
+        buf = self.buffers.get(threading.get_ident())
+        return (buf if buf is not None else self.target).write(text)
+
+    def flush(self) -> None:
+        if threading.get_ident() not in self.buffers:
+            self.target.flush()
+
+    def __getattr__(self, name: str) -> Any:  # encoding, isatty, fileno ... of the target
+        return getattr(self.target, name)
+
+
+_STDERR_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
 def _capture_stderr(buffer: io.StringIO) -> Any:
-    """Redirect sys.stderr into `buffer`, on the main thread only: sys.stderr is global, and
-    threads swapping it concurrently would leave it pointing at a dead buffer. Elsewhere the
-    failure time falls back to the integrator's statistics."""
-    if threading.current_thread() is threading.main_thread():
-        return contextlib.redirect_stderr(buffer)
-    return contextlib.nullcontext()
+    """Collect what the current thread writes to sys.stderr in `buffer` (other threads'
+    output goes on to the real stderr), on any thread."""
+    with _STDERR_LOCK:
+        proxy = sys.stderr
+        if not isinstance(proxy, _ThreadStderr):
+            proxy = _ThreadStderr(sys.stderr)
+            sys.stderr = proxy
+        me = threading.get_ident()
+        outer = proxy.buffers.get(me)
+        proxy.buffers[me] = buffer
+    try:
+        yield buffer
+    finally:
+        with _STDERR_LOCK:
+            if outer is not None:
+                proxy.buffers[me] = outer
+            else:
+                proxy.buffers.pop(me, None)
+            if not proxy.buffers and sys.stderr is proxy:
+                sys.stderr = proxy.target
 
 
 _NOISE = re.compile(r"^(Internal t = .* are such that t \+ h = t|The above warning has been "
@@ -414,10 +545,13 @@ def _pow2_floor(n: float) -> int:
 
 
 def _run_casadi(fns: ProblemFunctions, solver: str, grid: _Grid, x0: np.ndarray,
-                z0: np.ndarray, p: np.ndarray, opts: dict[str, Any], run: _Run,
-                chunk_wall_time: float | None, max_wall_time: float | None,
+                z0: np.ndarray, p: np.ndarray, scale: np.ndarray, opts: dict[str, Any],
+                run: _Run, chunk_wall_time: float | None, max_wall_time: float | None,
                 bar: Any, t_start: float, watch: _InterruptWatch) -> None:
-    """Integrate with a CasADi integrator in chunks; fills `run`, raises _Failure."""
+    """Integrate with a CasADi integrator in chunks; fills `run`, raises _Failure.
+
+    The integrator works on ``x / scale``, so that its scalar ``abstol`` is the absolute
+    tolerance ``abstol * scale_i`` of state i."""
     P = fns.problem
     idas = solver == "idas"
     n_int = len(grid.t) - 1
@@ -445,8 +579,8 @@ def _run_casadi(fns: ProblemFunctions, solver: str, grid: _Grid, x0: np.ndarray,
         """Integrate intervals i .. i+k-1: x and z there (k rows), stats, wall time."""
         rel, key = grid.chunk(i, k)
         F = fns.integrator(solver, rel, key, opts)
-        pe = np.concatenate([p, [grid.t[i], grid.dt], [] if idas else zs])
-        x_in = np.ascontiguousarray(xs, dtype=float)
+        pe = np.concatenate([p, [grid.t[i], grid.dt], scale, [] if idas else zs])
+        x_in = np.ascontiguousarray(xs / scale, dtype=float)
         z_in = np.ascontiguousarray(zs, dtype=float)
         xf = np.empty((k, fns.nx))
         zf = np.empty((k, fns.nz)) if idas else None
@@ -471,6 +605,7 @@ def _run_casadi(fns: ProblemFunctions, solver: str, grid: _Grid, x0: np.ndarray,
         except RuntimeError as err:
             raise _CallFailed(str(err), F, x_in, z_in, pe, captured.getvalue()) from None
         _pass_on(captured.getvalue())
+        xf *= scale
         return xf, zf, buf.stats(), _time.perf_counter() - t_call
 
     while i < n_int:
@@ -619,11 +754,12 @@ def _casadi_failure(fns: ProblemFunctions, solver: str, grid: _Grid, run: _Run, 
 
 
 def _run_scipy(fns: ProblemFunctions, method: str, grid: _Grid, x0: np.ndarray,
-               z0: np.ndarray, p: np.ndarray, rtol: float, atol: float,
+               z0: np.ndarray, p: np.ndarray, rtol: float, atol: np.ndarray,
                max_step: float | None, max_steps: int | None, max_wall_time: float | None,
                extra: Mapping[str, Any] | None, run: _Run, bar: Any, t_start: float,
                watch: _InterruptWatch) -> None:
-    """Step a scipy OdeSolver on the ODE form, interpolating onto the output grid."""
+    """Step a scipy OdeSolver on the ODE form, interpolating onto the output grid (`atol`:
+    one absolute tolerance per state)."""
     from scipy import integrate
 
     cls = getattr(integrate, method)
@@ -632,12 +768,20 @@ def _run_scipy(fns: ProblemFunctions, method: str, grid: _Grid, x0: np.ndarray,
     nx = fns.nx
     dense_jac = method == "LSODA" or nx <= 100
 
+    # Whether the right-hand side was NaN/infinite since the last accepted step: explicit
+    # methods and Radau answer a NaN by shrinking the step until "Required step size is
+    # less than spacing between numbers", which hides that an evaluation broke.
+    nonfinite = [False]
+
     def fun(t: float, y: np.ndarray) -> np.ndarray:
         xd, zz = rhs(t, y, p, guess[0])
         zz = np.asarray(zz).ravel()
         if zz.size and np.all(np.isfinite(zz)):
             guess[0] = zz
-        return np.asarray(xd).ravel()
+        xd = np.asarray(xd).ravel()
+        if not np.all(np.isfinite(xd)):
+            nonfinite[0] = True
+        return xd
 
     def jac(t: float, y: np.ndarray) -> Any:
         J = rhs_jac(t, y, p, guess[0])
@@ -651,28 +795,35 @@ def _run_scipy(fns: ProblemFunctions, method: str, grid: _Grid, x0: np.ndarray,
     limit = _DEFAULT_SCIPY_MAX_STEPS if max_steps is None else int(max_steps)
     t_grid = grid.t
     with np.errstate(all="ignore"):
-        solver = cls(fun, float(t_grid[0]), np.asarray(x0, float), float(t_grid[-1]),
-                     **kwargs)
+        try:  # the implicit methods evaluate the Jacobian here already
+            solver = cls(fun, float(t_grid[0]), np.asarray(x0, float), float(t_grid[-1]),
+                         **kwargs)
+        except _STEP_ERRORS as err:
+            raise _step_failure(method, err, float(t_grid[0]), 0.0, fns.nz, watch) from None
         j, steps, stalled, t_prev = 1, 0, 0, float(t_grid[0])
+        y_prev = np.asarray(x0, float).copy()
         while j < len(t_grid):
+            nonfinite[0] = False
             try:
                 message = solver.step()
-            except (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError,
-                    SystemError) as err:
-                # CasADi errors in the rhs, or scipy's LU meeting NaN/inf ("array must not
-                # contain infs or NaNs")
-                if watch.hit or "KeyboardInterrupt" in str(err):
-                    raise KeyboardInterrupt from None
-                text = str(err).strip().splitlines()[-1] if str(err).strip() else repr(err)
-                raise _Failure(float(solver.t), f"{method}: {text}",
-                               t_trial=float(solver.t) + float(solver.step_size or 0.0),
-                               torn="rootfinder" in str(err)) from None
+            except _STEP_ERRORS as err:
+                raise _step_failure(method, err, float(solver.t),
+                                    float(solver.step_size or 0.0), fns.nz, watch) from None
             steps += 1
             run.stats["steps"] = steps
             watch.check()
             if solver.status == "failed" or not np.all(np.isfinite(solver.y)):
-                raise _Failure(float(solver.t), str(message or "solution is not finite"),
-                               t_trial=float(solver.t) + float(solver.step_size or 0.0))
+                text = str(message or "solution is not finite")
+                if nonfinite[0]:
+                    text = text.rstrip(".") + " (the right-hand side was NaN or infinite)"
+                t_fail = float(solver.t)
+                if not np.all(np.isfinite(solver.y)) and np.all(np.isfinite(y_prev)):
+                    # LSODA can accept a long step that ends where the model has no
+                    # solution: locate the failure inside it.
+                    t_fail = _first_nonfinite(fun, t_prev, y_prev, t_fail)
+                raise _Failure(t_fail, text,
+                               t_trial=float(solver.t) + float(solver.step_size or 0.0),
+                               nan=True if nonfinite[0] else None)
             t_now = float(solver.t)
             # No progress: LSODA, for one, keeps "stepping" with h = 0 near a singularity.
             stalled = stalled + 1 if t_now - t_prev <= 4 * np.spacing(abs(t_now)) else 0
@@ -688,7 +839,7 @@ def _run_scipy(fns: ProblemFunctions, method: str, grid: _Grid, x0: np.ndarray,
                     j += 1
             if bar is not None:
                 bar.update(t_now - t_prev)
-            t_prev = t_now
+            t_prev, y_prev = t_now, np.array(solver.y, float)
             if solver.status == "finished":
                 break
             if steps >= limit:
@@ -698,6 +849,55 @@ def _run_scipy(fns: ProblemFunctions, method: str, grid: _Grid, x0: np.ndarray,
     run.stats["rhs_evaluations"] = int(solver.nfev)
     run.stats["jacobian_evaluations"] = int(getattr(solver, "njev", 0))
     run.stats["lu_decompositions"] = int(getattr(solver, "nlu", 0))
+
+
+# CasADi errors in the rhs or its Jacobian, scipy's LU meeting NaN/inf ("array must not
+# contain infs or NaNs").
+_STEP_ERRORS = (RuntimeError, ValueError, ArithmeticError, np.linalg.LinAlgError, SystemError)
+
+# CasADi functions of the ODE form, as a modeller would call them.
+_FUNCTION_ROLES = {"acausal_rhs": "right-hand side",
+                   "acausal_rhs_jac": "Jacobian of the right-hand side"}
+
+
+def _step_failure(method: str, err: Exception, t: float, h: float, nz: int,
+                  watch: _InterruptWatch) -> _Failure:
+    """The _Failure of an exception raised inside a scipy solver (or a Ctrl-C)."""
+    raw = str(err)
+    if watch.hit or "KeyboardInterrupt" in raw:
+        raise KeyboardInterrupt from None
+    m = re.search(r"Function::call for '(\w+)'", raw)
+    if m:
+        # CasADi's own text is a C++ source location; what failed is the model function.
+        # With torn blocks, its rootfinder or the implicit-function derivative through it
+        # (a singular block) is what fails.
+        text = (f"evaluating the {_FUNCTION_ROLES.get(m.group(1), m.group(1))} failed"
+                + (" (in the torn blocks)" if nz else ""))
+        return _Failure(t, f"{method}: {text}", t_trial=t + h, torn=nz > 0)
+    text = raw.strip().splitlines()[-1] if raw.strip() else repr(err)
+    return _Failure(t, f"{method}: {text}", t_trial=t + h, torn="rootfinder" in raw)
+
+
+def _first_nonfinite(fun: Any, t0: float, y0: np.ndarray, t1: float) -> float:
+    """Earliest time in ``(t0, t1]`` where `fun` turns NaN or infinite along the tangent
+    ``y0 + (t - t0) fun(t0, y0)``, by bisection (`t1` if it cannot be located)."""
+    with np.errstate(all="ignore"):
+        slope = np.asarray(fun(t0, y0), float)
+        if not np.all(np.isfinite(slope)):
+            return t0
+
+        def bad(t: float) -> bool:
+            return not np.all(np.isfinite(fun(t, y0 + (t - t0) * slope)))
+
+        if not bad(t1):
+            return t1
+        lo, hi = t0, t1
+        for _ in range(60):
+            if hi - lo <= 4 * np.spacing(abs(hi)):
+                break
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if bad(mid) else (mid, hi)
+    return hi
 
 
 def _run_algebraic(fns: ProblemFunctions, grid: _Grid, z0: np.ndarray, p: np.ndarray,
@@ -742,7 +942,14 @@ def simulate(problem: DAEProblem, stop_time: float, solver: str = "idas", *,
     solver : {"idas", "cvodes", "BDF", "Radau", "LSODA", "RK45", "DOP853"}
         Integration method (case-insensitive); see the module docstring.
     rtol, atol : float
-        Relative and absolute tolerances of the integrator.
+        Relative and absolute tolerances of the integrator. The absolute tolerance is per
+        unit of nominal value: state ``i`` is integrated with ``atol * nominal_i``
+        (:attr:`DAEProblem.x_nominal <acausal.solvers.DAEProblem>`, from the ``nominal=``
+        of the variables, 1 where none is given), so that one `atol` suits states of very
+        different scales (pressures of 1e5 Pa next to positions of 1e-2 m). Every solver
+        applies it: the scipy methods take the vector, IDAS and CVODES integrate the
+        states divided by their nominal values. Algebraic variables are not in the error
+        test (IDAS's ``suppress_algebraic``; the ODE form eliminates them).
     output_interval : float, optional
         Spacing of the output times (the stop time is always included).
     n_points : int, optional
@@ -801,7 +1008,8 @@ def simulate(problem: DAEProblem, stop_time: float, solver: str = "idas", *,
         The integrator failed otherwise, or a guard stopped it; carries ``time`` (where the
         integrator stopped), ``solver_message`` (flag, its meaning and SUNDIALS's words),
         ``variables`` (states with the largest or NaN values, then the tearing variables of
-        a torn block without solution), ``block`` (the descriptions of those blocks) and
+        a torn block without solution or with a singular Jacobian), ``block`` (the
+        descriptions of those blocks), ``equations`` (their residual equations) and
         ``partial_result`` (the Result up to the last output point reached).
     ValueError
         Invalid options (unknown solver with close matches, time grid, limits);
@@ -845,11 +1053,12 @@ def simulate(problem: DAEProblem, stop_time: float, solver: str = "idas", *,
             elif solver in ("idas", "cvodes"):
                 opts = _casadi_options(solver, rtol, atol, max_step, max_steps,
                                        solver_options, grid.dt)
-                _run_casadi(fns, solver, grid, x0, z0, p, opts, run, chunk_wall_time,
-                            max_wall_time, bar, t_start, watch)
+                _run_casadi(fns, solver, grid, x0, z0, p, problem.x_nominal, opts, run,
+                            chunk_wall_time, max_wall_time, bar, t_start, watch)
             else:
-                _run_scipy(fns, solver, grid, x0, z0, p, rtol, atol, max_step, max_steps,
-                           max_wall_time, solver_options, run, bar, t_start, watch)
+                _run_scipy(fns, solver, grid, x0, z0, p, rtol, atol * problem.x_nominal,
+                           max_step, max_steps, max_wall_time, solver_options, run, bar,
+                           t_start, watch)
     except KeyboardInterrupt:
         status, message = "interrupted", "interrupted by the user (Ctrl-C)"
     except _Failure as exc:
@@ -898,11 +1107,11 @@ def simulate(problem: DAEProblem, stop_time: float, solver: str = "idas", *,
             err.partial_result = result  # the same attribute as on SolverError
             err.solver = solver
             raise err
-        where = f"; torn block: {diag.block}" if diag.block else ""
+        where = diag.block_text(float(time[-1]))
         raise SolverError(
             f"{solver} failed at t = {t_fail:.6g} while simulating {problem.name} from "
             f"{t0:g} to {grid.t[-1]:g}: {message}. Suspect variables: "
             f"{', '.join(diag.variables) or '-'}{where}. {partial}",
             time=t_fail, solver=solver, solver_message=message, variables=diag.variables,
-            block=diag.block, partial_result=result)
+            block=diag.block, partial_result=result, equations=diag.equations)
     return result

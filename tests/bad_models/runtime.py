@@ -10,10 +10,15 @@ import numpy as np
 import acausal as ac
 from acausal import Eq, Model, Parameter, Variable, connect, der, inStream
 from acausal.connectors import FluidPort
-from acausal.errors import AcausalError, EvaluationError, InitializationError, SolverError
+from acausal.errors import (
+    EvaluationError,
+    InitializationError,
+    SolverError,
+    StructurallySingularError,
+)
 from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Resistor
 
-from . import Case
+from . import Case, decl_line, eq_line
 
 # --------------------------------------------------------------------------- initialization
 
@@ -221,6 +226,19 @@ class NumericallySingularLoop(Model):
         yield 2 * self.x + 2 * self.y == 2 * self.s
 
 
+class InconsistentLinearEquations(Model):
+    """x + y = s and 2x + 2y = 2s + 1: structurally regular, contradicting."""
+
+    s = Variable(start=1.0, fixed=True)
+    x = Variable(start=0.5)
+    y = Variable(start=0.5)
+
+    def equations(self):
+        yield der(self.s) == -self.s + self.x
+        yield self.x + self.y == self.s
+        yield 2 * self.x + 2 * self.y == 2 * self.s + 1
+
+
 # --------------------------------------------------------------------------- checks
 
 
@@ -339,16 +357,10 @@ CASES = [
          check=_nan_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
     Case("negative_pressure_mid_run_radau", DrainedTank, "simulate", EE, stop_time=1.0,
          kwargs={"solver": "Radau"}, contains=("orifice.m_flow", "NaN"),
-         check=_nan_near(T_EMPTY, 0.01, "orifice.m_flow"),
-         xfail="Radau, RK45 and DOP853 report the NaN as SolverError 'Required step size is "
-               "less than spacing between numbers', naming only the state tank.p (IDAS, "
-               "CVODES, BDF and LSODA give EvaluationError naming orifice.m_flow)",
-         tags=frozenset({"nan"})),
+         check=_nan_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
     Case("negative_pressure_mid_run_rk45", DrainedTank, "simulate", EE, stop_time=1.0,
          kwargs={"solver": "RK45"}, contains=("orifice.m_flow", "NaN"),
-         check=_nan_near(T_EMPTY, 0.01, "orifice.m_flow"),
-         xfail="RK45 reports the NaN as SolverError naming only tank.p (see the Radau case)",
-         tags=frozenset({"nan"})),
+         check=_nan_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
     Case("diverging_solution_idas", BlowUp, "simulate", SE, stop_time=2.0,
          contains=("idas failed", "x", "TOO_MUCH_WORK"), check=_blow_up_kept(500),
          tags=frozenset({"solver_failure"})),
@@ -363,11 +375,7 @@ CASES = [
          check=_blow_up_kept(11), tags=frozenset({"solver_failure"})),
     Case("diverging_solution_in_a_worker_thread", None, "call", SE,
          call=_blow_up_in_a_worker_thread, contains=("idas failed",),
-         check=_fails_near(1.0, 0.01, "x"),
-         xfail="off the main thread SolverError.time is the last output point before the "
-               "failure (t = 0.80 instead of 1.0 with n_points=11): the failure time is "
-               "read from SUNDIALS's stderr, which is only captured on the main thread",
-         tags=frozenset({"solver_failure"})),
+         check=_fails_near(1.0, 0.01, "x"), tags=frozenset({"solver_failure"})),
     Case("diverging_solution_lsoda_does_not_hang", BlowUp, "simulate", SE, stop_time=2.0,
          kwargs={"solver": "LSODA", "n_points": 21}, contains=("LSODA failed",),
          check=_fails_near(1.0, 0.005, "x"), timeout=30.0, isolate=True,
@@ -385,17 +393,27 @@ CASES = [
     Case("torn_block_loses_its_solution_bdf", LosesItsSolution, "simulate", SE,
          stop_time=2.0, kwargs={"solver": "BDF"}, contains=("BDF failed", "y"),
          check=_fails_near(1.25, 0.01, "y"), tags=frozenset({"solver_failure"})),
-    Case("numerically_singular_loop_idas", NumericallySingularLoop, "simulate",
-         AcausalError, stop_time=0.5, contains=("singular",), check=_names_word("x", "y"),
-         xfail="not detected when compiling (structurally regular); at run time IDAS says "
-               "'IDA_LSETUP_FAIL ... singular Jacobian. Suspect variables: s' without naming "
-               "the singular block of x and y", tags=frozenset({"solver_failure"})),
-    Case("numerically_singular_loop_bdf", NumericallySingularLoop, "simulate", AcausalError,
-         stop_time=0.5, kwargs={"solver": "BDF"}, contains=("singular",),
-         check=_names_word("x", "y"),
-         xfail="BDF: a bare RuntimeError \"Error in Function::call for 'acausal_rhs_jac' "
-               "[MXFunction] at .../casadi/core/function.cpp:514\" escapes simulate()",
-         tags=frozenset({"solver_failure"})),
+    # found when compiling by the exact elimination of compiler/linear_reduce.py
+    Case("numerically_singular_loop", NumericallySingularLoop, "compile",
+         StructurallySingularError,
+         contains=("singular although structurally regular", "linearly dependent", "0 = 0",
+                   eq_line(NumericallySingularLoop, "self.x + self.y == self.s"),
+                   eq_line(NumericallySingularLoop, "2 * self.x + 2 * self.y"),
+                   decl_line(NumericallySingularLoop, "x"),
+                   decl_line(NumericallySingularLoop, "y")),
+         check=_all(_names_word("x", "y"),
+                    lambda e: [v.name for v in e.underdetermined_variables] == ["x", "y"],
+                    lambda e: [loc.source for loc in e.extra_equations] == [
+                        eq_line(NumericallySingularLoop, "self.x + self.y == self.s"),
+                        eq_line(NumericallySingularLoop, "2 * self.x + 2 * self.y")]),
+         tags=frozenset({"too_few_equations"})),
+    Case("inconsistent_linear_equations", InconsistentLinearEquations, "compile",
+         StructurallySingularError,
+         contains=("singular although structurally regular", "inconsistent", "0 = -1",
+                   "contradict", eq_line(InconsistentLinearEquations, "self.x + self.y == "),
+                   eq_line(InconsistentLinearEquations, "2 * self.x + 2 * self.y")),
+         check=_all(_names_word("x", "y"), lambda e: len(e.extra_equations) == 2),
+         tags=frozenset({"too_many_equations"})),
     Case("wall_time_guard", FastOscillator, "simulate", SE, stop_time=100.0,
          kwargs={"solver": "RK45", "max_wall_time": 0.3}, contains=("max_wall_time",),
          check=lambda e: e.partial_result is not None, tags=frozenset({"solver_failure"})),
