@@ -37,11 +37,12 @@ pistons stuck for about 40 % of each period at each extreme (srpv-physics.md §4
 8.8 s, 1.82-2.18 bar, 14.9-18.9° and 17.4-20.3°).
 
 Solvers: IDAS converges at rtol 1e-5/atol 1e-6 (identical cycle down to 1e-7/1e-10).
-CVODES needs ``--atol 1e-10`` (or rtol 1e-6, atol 1e-8): with atol 1e-6 its error test,
-which sees only the states and uses one absolute tolerance for all of them, does not
-control the small ones (LuGre bristle deflection ~1e-5 m, piston position and velocity),
-and the trajectory leaves for another attractor after about 5 s (a large cycle in which
-valve1 closes completely).
+Absolute tolerances are per unit of each state's ``nominal`` (pressures 1e5 Pa, bristle
+deflection 1e-5 m, ...). Before that scaling CVODES needed ``--atol 1e-10``: one absolute
+tolerance for all states left the small ones (bristle, piston position and velocity)
+uncontrolled and the trajectory left for another attractor after about 5 s. With it, CVODES
+matches the IDAS cycle at atol = rtol·1e-2 (``examples/solver_sensitivity.py``), at about
+25 times the cost of IDAS.
 
 The model is also available to the command line tools::
 
@@ -399,7 +400,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--stop-time", type=float, default=60.0, help="simulated time [s] (60)")
     ap.add_argument("--quick", action="store_true", help="short form: 5 cells per pipe")
     ap.add_argument("--solver", default="idas",
-                    help="idas (default), cvodes (needs --atol 1e-10), BDF, Radau, LSODA")
+                    help="idas (default), cvodes, BDF, Radau, LSODA")
     ap.add_argument("--cells", type=int, default=None, help="cells per pipe (10; --quick 5)")
     ap.add_argument("--rtol", type=float, default=1e-5)
     ap.add_argument("--atol", type=float, default=1e-6)
