@@ -267,18 +267,15 @@ def _check_fourbar_run(m: acausal.CompiledModel) -> None:
 
 
 @needs_simulate
-def test_fourbar_loop_closure_and_energy() -> None:
-    # compiled with the conservative solvability rule: see the xfail test below
-    _check_fourbar_run(acausal.compile(FourBar, options=CONSERVATIVE))
-
-
-@needs_simulate
-@pytest.mark.xfail(reason="compiler: with the default (permissive) solvability rule tearing "
-                   "solves the universal joint's force transformation for frame_b.f[2] "
-                   "dividing by a rotation entry that is 0 in planar motion -> NaN at "
-                   "initialization (reported with a minimal reproduction)", strict=False)
-def test_fourbar_default_solvability_rule(fourbar) -> None:
-    _check_fourbar_run(fourbar)
+@pytest.mark.parametrize("rule", ["permissive", "conservative"])
+def test_fourbar_loop_closure_and_energy(rule: str, fourbar) -> None:
+    # regression: with the permissive rule tearing used to solve the universal joint's force
+    # transformation for frame_b.f[2] through a rotation entry that is 0 in planar motion
+    # (NaN at initialization); safe solutions are now preferred when they cost no extra
+    # tearing variables (and here they cost fewer: 7 instead of 17 for the large block)
+    m = fourbar if rule == "permissive" else acausal.compile(FourBar, options=CONSERVATIVE)
+    assert m.statistics.linear_systems_torn == [3, 7]
+    _check_fourbar_run(m)
 
 
 # ------------------------------------------------------------------------------------------

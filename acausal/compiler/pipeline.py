@@ -26,6 +26,7 @@ from .graph import (
 from .index_reduction import PantelidesResult, StateSelection, dummy_derivatives, pantelides
 from .linear_reduce import reduce_linear
 from .matching import dulmage_mendelsohn, maximum_matching
+from .solve import LINEAR_VARIABLE
 from .structure import UNMATCHED, Structure
 from .tearing import TornBlock, tear
 
@@ -261,12 +262,40 @@ def analyse_structure(flat: FlatSystem, options: CompileOptions | None = None
             continue
         linear = _is_linear_block(g, b.eqs, b.vars)
         if opts.tearing and len(b.eqs) > 1:
-            torn = tear(b.eqs, b.vars, s.incidence, s.solvable, priority=priority)
+            torn = _tear_preferring_safe(g, b.eqs, b.vars, priority)
         else:
             torn = TornBlock(list(b.eqs), list(b.vars), list(b.vars), list(b.eqs), [])
         steps.append(Step("system", list(b.eqs), list(b.vars), torn, linear))
     timings["tearing"] = _time.perf_counter() - t0
     return CausalSystem(flat, reduced, g, pres, sel, steps, sorted(sel.states), timings, opts)
+
+
+def _tear_preferring_safe(g: SymbolicGraph, eqs: list[int], vars_: list[int],
+                          priority: list[float]) -> TornBlock:
+    """Tear a block, avoiding divisions by variable coefficients when they buy nothing.
+
+    With the permissive rule the block is torn twice: once with only the safe solutions
+    (constant or parameter coefficient, unique inverse) and once with all. The safe tearing
+    is kept unless the permissive one needs fewer tearing variables: a variable coefficient
+    can reach zero during a run (a planar four-bar's joint solved for a force through a
+    rotation entry that is 0 in the plane), and the tearing heuristic does not always profit
+    from the extra freedom (the four-bar's 100-equation block: 7 tearing variables with safe
+    solutions only, 17 with all).
+    """
+    s = g.structure
+    torn = tear(eqs, vars_, s.incidence, s.solvable, priority=priority)
+    if not g.variable_coefficients:
+        return torn
+    safe = dict(enumerate(s.solvable))
+    risky = False
+    for e in eqs:
+        row = [v for v in s.solvable[e] if g.kinds.get((e, v)) != LINEAR_VARIABLE]
+        risky |= len(row) != len(s.solvable[e])
+        safe[e] = row
+    if not risky:
+        return torn
+    torn_safe = tear(eqs, vars_, s.incidence, safe, priority=priority)
+    return torn if torn.n_tearing < torn_safe.n_tearing else torn_safe
 
 
 def _with_origins(exc: StructurallySingularError, g: SymbolicGraph
