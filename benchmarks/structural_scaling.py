@@ -4,7 +4,12 @@ Target (issue 3): N = 1,000 (about 10^4 flat equations) in under 2 s for all str
 together, N = 10,000 in under 25 s, on one core. "Passes" are everything after flattening:
 alias elimination, graph, structural check, index reduction, BLT, tearing and the statistics
 (code generation is not structural and not counted). Times are CPU seconds
-(``time.process_time``), so that a loaded machine does not distort them. Run:
+(``time.process_time``), so that a loaded machine does not distort them.
+
+Two ratios make the figures comparable across machines: ``growth``, the passes' time over that
+of the previous N (10 means linear for a tenfold N), and ``vs nx``, the passes' time over
+networkx's Hopcroft-Karp maximum matching of the same bipartite equation/variable graph,
+measured in the same run (a baseline that itself scales near-linearly). Run:
 ``python benchmarks/structural_scaling.py [N ...]``.
 """
 
@@ -13,6 +18,8 @@ from __future__ import annotations
 import sys
 import time
 import types
+
+import networkx as nx
 
 import acausal as ac
 from acausal.compiler import pipeline
@@ -61,14 +68,33 @@ def run(n: int) -> dict[str, float]:
     finally:
         pipeline._time = time
     assert stats.states == n
-    timings = {"flatten": cpu_flat, **cs.timings, "statistics": cpu_stats}
+    timings = {"flatten": cpu_flat, **cs.timings, "statistics": cpu_stats,
+               "passes": cpu_all - cpu_flat, "networkx_matching": _nx_matching(cs)}
     print(f"N={n:6d}  flat equations={len(flat.equations):7d}  states={stats.states:6d}  "
-          + "  ".join(f"{k}={v:.3f}" for k, v in timings.items())
+          + "  ".join(f"{k}={v:.3f}" for k, v in timings.items() if k != "passes")
           + f"  | CPU s: flatten {cpu_flat:.3f}, passes {cpu_all - cpu_flat:.3f}", flush=True)
     return timings
 
 
+def _nx_matching(cs) -> float:
+    """CPU time of networkx's Hopcroft-Karp on the compiled system's bipartite graph."""
+    s = cs.graph.structure
+    G = nx.Graph()
+    G.add_nodes_from((("e", e) for e in range(s.n_eqs)), bipartite=0)
+    G.add_nodes_from((("v", v) for v in range(s.n_vars)), bipartite=1)
+    G.add_edges_from((("e", e), ("v", v)) for e, row in enumerate(s.incidence) for v in row)
+    t0 = time.process_time()
+    nx.bipartite.hopcroft_karp_matching(G, top_nodes=[("e", e) for e in range(s.n_eqs)])
+    return time.process_time() - t0
+
+
 if __name__ == "__main__":
     sizes = [int(a) for a in sys.argv[1:]] or [100, 1000, 10000]
+    previous, prev_n = None, 1
     for n in sizes:
-        run(n)
+        t = run(n)
+        growth = f"{t['passes'] / previous:.1f}x for {n // prev_n}x N" if previous else "-"
+        print(f"         passes: growth {growth}, vs nx matching "
+              f"{t['passes'] / t['networkx_matching']:.1f}x; target "
+              f"{'< 2 s' if n == 1000 else '< 25 s' if n == 10000 else '-'}", flush=True)
+        previous, prev_n = t["passes"], n
