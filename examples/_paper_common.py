@@ -166,22 +166,28 @@ def run_sweep(problem, grid: list[dict[str, float]], metric, stop_time: float, a
     return raw.reset_index(drop=True)
 
 
-def vanishing_threshold(values, rel_amplitudes, ref: float, direction: str) -> float | None:
+def vanishing_threshold(values, quiet, ref: float, direction: str) -> float | None:
     """Where the oscillation vanishes on one side of the reference value ``ref``.
 
-    ``direction`` is ``"above"`` or ``"below"``. Returns the value nearest to ``ref`` on
-    that side such that it and every swept value further away have a relative amplitude
-    below :data:`OSC_THRESHOLD` (the maps are scattered, so the first quiet point alone is
-    not enough), or None when the farthest point still oscillates.
+    ``quiet[k]`` tells whether the point at ``values[k]`` shows no oscillation (see
+    :func:`is_quiet`); ``direction`` is ``"above"`` or ``"below"``. Returns the value nearest
+    to ``ref`` on that side such that it and every swept value further away are quiet (the
+    maps are scattered, so the first quiet point alone is not enough), or None when the
+    farthest point still oscillates.
     """
     if direction not in ("above", "below"):
         raise ValueError(f"direction must be 'above' or 'below', got {direction!r}")
-    pairs = [(float(v), float(a)) for v, a in zip(values, rel_amplitudes)
+    pairs = [(float(v), bool(q)) for v, q in zip(values, quiet)
              if (v > ref if direction == "above" else v < ref)]
     pairs.sort(key=lambda p: abs(p[0] - ref), reverse=True)      # far end first
     found = None
-    for v, a in pairs:
-        if not a < OSC_THRESHOLD:                                  # NaN counts as not quiet
+    for v, q in pairs:
+        if not q:
             break
         found = v
     return found
+
+
+def is_quiet(rel_amplitudes) -> list[bool]:
+    """Relative amplitude below :data:`OSC_THRESHOLD` (a failed point, NaN, is not quiet)."""
+    return [bool(float(a) < OSC_THRESHOLD) for a in rel_amplitudes]

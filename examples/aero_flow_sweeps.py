@@ -156,8 +156,8 @@ def thresholds_of(df) -> dict[tuple[str, str], float | None]:
         if sub.empty:
             continue
         for side in ("below", "above"):
-            out[(knob, side)] = pc.vanishing_threshold(sub["value"], sub["rel_amplitude"],
-                                                       REFERENCE[knob], side)
+            out[(knob, side)] = pc.vanishing_threshold(
+                sub["value"], pc.is_quiet(sub["rel_amplitude"]), REFERENCE[knob], side)
     return out
 
 

@@ -94,14 +94,8 @@ def main(argv: list[str] | None = None) -> int:
     for name, direction in (("vs", "above"), ("Fv", "below")):
         # the threshold: beyond it no point of the sweep oscillates (the map is scattered,
         # so the first non-oscillating point alone is not enough)
-        # far end first: descending factors above the reference, ascending below
-        sub = df[df["param"] == name].sort_values("factor", ascending=direction == "below")
-        side = sub[sub["factor"] > 1] if direction == "above" else sub[sub["factor"] < 1]
-        f0 = None
-        for _, row in side.iterrows():
-            if row["oscillating"] == 1:
-                break
-            f0 = float(row["factor"])
+        sub = df[df["param"] == name]
+        f0 = pc.vanishing_threshold(sub["factor"], sub["oscillating"] != 1, 1.0, direction)
         thresholds[name] = None if f0 is None else ref[name] * f0
         if f0 is None:
             print(f"{name}: the oscillation does not vanish {direction} the reference in the "

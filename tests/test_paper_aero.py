@@ -83,13 +83,14 @@ def test_vanishing_threshold_needs_quiet_points_all_the_way_out():
     pc = load("aero_flow_sweeps").pc
     values = [0.8, 0.9, 0.95, 0.98, 1.02, 1.05, 1.1]
     amps = [0.0, 0.005, 0.2, 0.0, 0.15, 0.001, 0.3]   # scattered: 0.98 quiet, 0.95 not
-    assert pc.vanishing_threshold(values, amps, 1.0, "below") == 0.9
-    assert pc.vanishing_threshold(values, amps, 1.0, "above") is None   # 1.1 oscillates
-    assert pc.vanishing_threshold(values, [0.0] * 7, 1.0, "above") == 1.02
+    quiet = pc.is_quiet(amps)
+    assert pc.vanishing_threshold(values, quiet, 1.0, "below") == 0.9
+    assert pc.vanishing_threshold(values, quiet, 1.0, "above") is None   # 1.1 oscillates
+    assert pc.vanishing_threshold(values, [True] * 7, 1.0, "above") == 1.02
     nan = [0.0, math.nan, 0.0, 0.0, 0.0, 0.0, 0.0]    # a failed point is not quiet
-    assert pc.vanishing_threshold(values, nan, 1.0, "below") == 0.8
+    assert pc.vanishing_threshold(values, pc.is_quiet(nan), 1.0, "below") == 0.8
     with pytest.raises(ValueError, match="'above' or 'below'"):
-        pc.vanishing_threshold(values, amps, 1.0, "left")
+        pc.vanishing_threshold(values, quiet, 1.0, "left")
 
 
 # ---------------------------------------------------------------------------------------------
