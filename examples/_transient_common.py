@@ -22,8 +22,10 @@ parameter set; the scaled pressure keeps every actuator parameter as checked.
 
 from __future__ import annotations
 
+import argparse
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq
@@ -180,3 +182,44 @@ def window_stats(t: np.ndarray, y: np.ndarray, window: tuple[float, float]) -> d
     ts, ys = t[sel], y[sel]
     return {"mean": float(np.trapezoid(ys, ts) / (ts[-1] - ts[0])), "min": float(ys.min()),
             "max": float(ys.max())}
+
+
+# ---- command line and figures shared by the two scripts ----
+
+
+def add_output_args(ap: argparse.ArgumentParser, out: str, quick_help: str) -> None:
+    """``--out`` (default ``out``), ``--quick`` and ``--cells``."""
+    ap.add_argument("--out", default=out, help="output folder")
+    ap.add_argument("--quick", action="store_true", help=quick_help)
+    ap.add_argument("--cells", type=int, default=None, help="cells per pipe (10; --quick 5)")
+
+
+def add_solver_args(ap: argparse.ArgumentParser) -> None:
+    """``--solver`` (idas), ``--rtol`` (1e-5) and ``--atol`` (1e-6)."""
+    ap.add_argument("--solver", default="idas")
+    ap.add_argument("--rtol", type=float, default=1e-5)
+    ap.add_argument("--atol", type=float, default=1e-6)
+
+
+def cells_of(args: argparse.Namespace) -> int:
+    """``--cells``, else 5 for ``--quick``, else :data:`N_CELLS`."""
+    return args.cells if args.cells is not None else (5 if args.quick else N_CELLS)
+
+
+def pyplot():
+    """``matplotlib.pyplot`` on the non-interactive Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, path: Path) -> Path:
+    """Write ``fig`` as PNG (110 dpi, tight), close it and return ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path

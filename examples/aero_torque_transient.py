@@ -144,11 +144,7 @@ def write_csv(run_out: dict, path: Path) -> None:
 
 def write_plots(run_out: dict, out: Path) -> list[Path]:
     """Valve angle, valve pressures and inlet pressure over time, both runs overlaid."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = tc.pyplot()
     res = run_out["results"]
     style = {"with torque": {"color": "C3", "lw": 0.9},
              "without torque": {"color": "C0", "lw": 0.9, "ls": "--"}}
@@ -165,9 +161,7 @@ def write_plots(run_out: dict, out: Path) -> list[Path]:
            title="Valve opening under a chirp inlet pressure (shaded: 10–15 s)")
     ax.legend(fontsize=8)
     shade(ax)
-    files.append(out / "valve_angle.png")
-    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    files.append(tc.save_figure(fig, out / "valve_angle.png"))
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for label, r in res.items():
@@ -179,9 +173,7 @@ def write_plots(run_out: dict, out: Path) -> list[Path]:
     for a in (a1, a2):
         a.legend(fontsize=8)
         shade(a)
-    files.append(out / "pressures.png")
-    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    files.append(tc.save_figure(fig, out / "pressures.png"))
 
     fig, ax = plt.subplots(figsize=(9, 3.5))
     t = res["with torque"].time
@@ -192,27 +184,21 @@ def write_plots(run_out: dict, out: Path) -> list[Path]:
                  f"over {STOP_TIME:g} s")
     ax.legend(fontsize=8)
     shade(ax)
-    files.append(out / "inlet_pressure.png")
-    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    files.append(tc.save_figure(fig, out / "inlet_pressure.png"))
     return files
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default="out/aero_torque_transient", help="output folder")
-    ap.add_argument("--quick", action="store_true", help="short form: 5 cells per pipe")
-    ap.add_argument("--cells", type=int, default=None, help="cells per pipe (10; --quick 5)")
+    tc.add_output_args(ap, "out/aero_torque_transient", "short form: 5 cells per pipe")
     ap.add_argument("--stop-time", type=float, default=STOP_TIME, help="simulated time [s]")
     ap.add_argument("--f-end", type=float, default=F_END, help="chirp end frequency [Hz] (4)")
     ap.add_argument("--amplitude", type=float, default=AMPLITUDE,
                     help="inlet pressure amplitude [Pa] (1e5)")
-    ap.add_argument("--solver", default="idas")
-    ap.add_argument("--rtol", type=float, default=1e-5)
-    ap.add_argument("--atol", type=float, default=1e-6)
+    tc.add_solver_args(ap)
     args = ap.parse_args(argv)
-    cells = args.cells if args.cells is not None else (5 if args.quick else tc.N_CELLS)
+    cells = tc.cells_of(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 

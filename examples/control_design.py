@@ -78,6 +78,7 @@ from acausal.core import time as t_sym  # noqa: E402
 from acausal.library import signals  # noqa: E402
 from acausal.math import abs as ac_abs  # noqa: E402
 from acausal.math import max as ac_max  # noqa: E402
+from acausal.math import min as ac_min  # noqa: E402
 from acausal.math import pi  # noqa: E402
 from components.srpv import (  # noqa: E402
     Pipe,
@@ -87,7 +88,7 @@ from components.srpv import (  # noqa: E402
     design_set_pressure,
     laws,
 )
-from components.srpv.actuator import stroke_limits  # noqa: E402
+from components.srpv.actuator import _A_L, _A_ROD, _L_ROD, _R_LEVER, stroke_limits  # noqa: E402
 from components.srpv.medium import Air  # noqa: E402
 from components.srpv.valve import TORQUE_COEFFICIENT  # noqa: E402
 
@@ -116,8 +117,6 @@ U_SCALE, P_SCALE, S_SCALE = 1e-4, 1e3, 1e-3
 MARGIN = 1e-6          # eigenvalues with Re λ ≥ −MARGIN are kept by the reduction [1/s]
 M_FLOW_MAX = 5e-4                      # largest flow of the servo valve [kg/s]
 
-_A_L = math.pi * 0.07**2 / 4.0
-_A_ROD = math.pi * 0.02**2 / 4.0
 _A_U = _A_L - _A_ROD
 
 
@@ -182,10 +181,9 @@ def drop_unused_states(sys: Any) -> tuple[Any, list[str]]:
     import control
 
     A, B, C, D = sys.A, sys.B, sys.C, sys.D
-    col_used = np.any(A != 0.0, axis=0) | np.any(C != 0.0, axis=0)
     off_diag = A.copy()
     np.fill_diagonal(off_diag, 0.0)
-    unused = ~(np.any(off_diag != 0.0, axis=0) | np.any(C != 0.0, axis=0)) | ~col_used
+    unused = ~(np.any(off_diag != 0.0, axis=0) | np.any(C != 0.0, axis=0))
     keep = np.nonzero(~unused)[0]
     names = list(sys.state_labels)
     red = control.ss(A[np.ix_(keep, keep)], B[keep], C[:, keep], D,
@@ -263,18 +261,14 @@ def reduce_model(sys: Any, x_op: np.ndarray, order: int,
     return scaled, reduced, summary
 
 
-def choose_order(scaled: Any, x_op: np.ndarray, lin: Any, max_error: float = 0.1,
+def choose_order(lin: Any, x_op: np.ndarray, max_error: float = 0.1,
                  band: tuple[float, float] = (1e-2, 10.0), max_order: int = 12) -> int:
     """Smallest order of the stable part whose frequency response stays within
-    ``max_error`` (relative, pointwise, every output) of the full model over ``band``."""
-    w = np.logspace(np.log10(band[0]), np.log10(band[1]), 200)
-    g_full = scaled(1j * w)
+    ``max_error`` (relative, pointwise, every output, :func:`band_error`) of the scaled full
+    model over ``band``."""
     for order in range(1, max_order + 1):
-        _, red, _ = reduce_model(lin, x_op, order)
-        g_red = red(1j * w)
-        err = max(np.max(np.abs(g_full[i, 0] - g_red[i, 0]) / np.abs(g_full[i, 0]))
-                  for i in range(g_full.shape[0]))
-        if err <= max_error:
+        scaled, red, _ = reduce_model(lin, x_op, order)
+        if max(band_error(scaled, red, band)) <= max_error:
             return order
     return max_order
 
@@ -410,8 +404,8 @@ class FrictionEstimator(Model):
     A_rod = Parameter(_A_ROD, unit="m2")
     p_amb = Parameter(1e5, unit="Pa")
     D = Parameter(PIPE_DIAMETER, unit="m")
-    r = Parameter(0.035, unit="m")
-    L = Parameter(0.10, unit="m")
+    r = Parameter(_R_LEVER, unit="m")
+    L = Parameter(_L_ROD, unit="m")
     m = Parameter(0.5, unit="kg")
     J = Parameter(4e-4, unit="kg.m2")
     Fv = Parameter(200.0, unit="N.s/m")
@@ -524,7 +518,7 @@ def closed_loop_model(ctrl: Any, x_start: np.ndarray | None = None) -> type[Mode
         def equations(self):
             yield from super().equations()
             act = self.valve.actuator
-            ramp = ac_max(0.0, -ac_max(-(t_sym - self.t_step) / 0.1, -1.0))
+            ramp = ac_max(0.0, ac_min((t_sym - self.t_step) / 0.1, 1.0))
             yield self.p_ref == self.p0 + self.r_step * ramp
             c = self.controller
             yield c.u[0].u == (self.p_ref - self.p0) / P_SCALE
@@ -539,7 +533,7 @@ def closed_loop_model(ctrl: Any, x_start: np.ndarray | None = None) -> type[Mode
             yield connect(e.F_c, self.compensator.F_c)
             yield self.compensator.s.u == act.piston.s
             raw = U_SCALE * c.y[0].u + self.compensator.m_flow.u
-            yield self.m_flow == ac_max(-self.m_flow_max, -ac_max(-raw, -self.m_flow_max))
+            yield self.m_flow == ac_max(-self.m_flow_max, ac_min(raw, self.m_flow_max))
             yield self.valve.m_flow_in.u == self.m_flow
 
     return ClosedLoop
@@ -596,8 +590,7 @@ def run_workflow(st: Settings, out: Path | None = None) -> dict:
 
     # 4: linearize and reduce
     lin = acausal.linearize(plant, at=ol, inputs=[INPUT], outputs=[Y_PRESSURE, Y_POSITION])
-    scaled, _, _ = reduce_model(lin, ol.x[-1], 1)
-    order = st.order or choose_order(scaled, ol.x[-1], lin)
+    order = st.order or choose_order(lin, ol.x[-1])
     scaled, reduced, red = reduce_model(lin, ol.x[-1], order)
     report["reduction"] = asdict(red)
     report["reduction"]["band_error"] = band_error(scaled, reduced, (1e-2, 10.0))
@@ -629,13 +622,14 @@ def run_workflow(st: Settings, out: Path | None = None) -> dict:
     report["frictionless_step"]["max_m_flow"] = float(np.max(np.abs(step["m_flow"])))
 
     # 7-9: with friction, without and with compensation (the same set-point step)
-    runs = {}
     friction = {**op, "r_step": R_STEP, "t_step": st.step_time}
-    for label, g in (("uncompensated", 0.0), ("compensated", G_COMP)):
-        runs[label] = model.simulate(st.friction_stop, rtol=RTOL, atol=ATOL,
-                                     output_interval=0.01,
-                                     params={**friction, "compensator.g": g},
-                                     chunk_wall_time=None)
+
+    def friction_run(g: float) -> Any:
+        return model.simulate(st.friction_stop, rtol=RTOL, atol=ATOL, output_interval=0.01,
+                              params={**friction, "compensator.g": g}, chunk_wall_time=None)
+
+    runs = {label: friction_run(g) for label, g in (("uncompensated", 0.0),
+                                                    ("compensated", G_COMP))}
     cycles = {label: cycle_summary(res, st.window, p0 + R_STEP)
               for label, res in runs.items()}
     cycles["uncompensated"]["gain"], cycles["compensated"]["gain"] = 0.0, G_COMP
@@ -647,10 +641,7 @@ def run_workflow(st: Settings, out: Path | None = None) -> dict:
     if st.gain_sweep:
         report["gain_sweep"] = []
         for g in st.gain_sweep:
-            res = model.simulate(st.friction_stop, rtol=RTOL, atol=ATOL, output_interval=0.01,
-                                 params={**friction, "compensator.g": g},
-                                 chunk_wall_time=None)
-            report["gain_sweep"].append({"gain": g, **cycle_summary(res, st.window,
+            report["gain_sweep"].append({"gain": g, **cycle_summary(friction_run(g), st.window,
                                                                     p0 + R_STEP)})
     report["estimator"] = estimator_accuracy(runs["uncompensated"], st.window)
     report["cpu_time"] = time.process_time() - cpu0
@@ -770,13 +761,12 @@ def write_plots(out: Path, scaled: Any, reduced: Any, t_lin: np.ndarray, lin_ste
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True, sharey="row")
     for j, (label, res) in enumerate(runs.items()):
-        sel = res.time >= 0.0
         ptp_p = np.ptp(res[Y_PRESSURE][res.time >= res.time[-1] - st.window])
-        axes[0, j].plot(res.time[sel], (res[Y_PRESSURE][sel] - p0) / 1e3)
+        axes[0, j].plot(res.time, (res[Y_PRESSURE] - p0) / 1e3)
         axes[0, j].plot(res.time, (res["p_ref"] - p0) / 1e3, "k:", lw=0.8)
         axes[0, j].set(title=f"{label}: p peak-to-peak {ptp_p / 1e3:.2f} kPa "
                              f"(last {st.window:g} s)")
-        axes[1, j].plot(res.time[sel], 1e3 * (res[Y_POSITION][sel] - s0))
+        axes[1, j].plot(res.time, 1e3 * (res[Y_POSITION] - s0))
         axes[1, j].set(xlabel="time [s]")
     axes[0, 0].set(ylabel="p − p0 [kPa]")
     axes[1, 0].set(ylabel="s − s0 [mm]")

@@ -166,11 +166,7 @@ def write_csv(run_out: dict, path: Path) -> None:
 
 def write_plots(run_out: dict, out: Path) -> list[Path]:
     """Gas temperatures, piston and wall temperatures, valve angle and inlet pressure."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = tc.pyplot()
     res, t_on = run_out["result"], run_out["t_on"]
     t = res.time
     files = []
@@ -193,9 +189,7 @@ def write_plots(run_out: dict, out: Path) -> list[Path]:
                  f"oscillation from {t_on:g} s)")
     ax.legend(fontsize=8)
     mark(ax)
-    files.append(out / "gas_temperatures.png")
-    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    files.append(tc.save_figure(fig, out / "gas_temperatures.png"))
 
     fig, ax = plt.subplots(figsize=(9, 3.5))
     for label in ("piston", "cylinder wall"):
@@ -203,9 +197,7 @@ def write_plots(run_out: dict, out: Path) -> list[Path]:
     ax.set(xlabel="time [s]", ylabel="temperature [K]", title="Piston and cylinder wall")
     ax.legend(fontsize=8)
     mark(ax)
-    files.append(out / "solid_temperatures.png")
-    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    files.append(tc.save_figure(fig, out / "solid_temperatures.png"))
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
     a1.plot(t, tc.inlet_pressure(t, run_out["params"]) / 1e5, color="k", lw=0.5, label="inlet")
@@ -216,30 +208,24 @@ def write_plots(run_out: dict, out: Path) -> list[Path]:
     a2.set(xlabel="time [s]", ylabel="disc angle α [deg]")
     for a in (a1, a2):
         mark(a)
-    files.append(out / "valve_and_inlet.png")
-    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    files.append(tc.save_figure(fig, out / "valve_and_inlet.png"))
     return files
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default="out/oscillatory_heating", help="output folder")
-    ap.add_argument("--quick", action="store_true",
-                    help="short form: 5 cells, switch-on at 20 s, 60 s")
-    ap.add_argument("--cells", type=int, default=None, help="cells per pipe (10; --quick 5)")
+    tc.add_output_args(ap, "out/oscillatory_heating",
+                       "short form: 5 cells, switch-on at 20 s, 60 s")
     ap.add_argument("--t-on", type=float, default=None, help="switch-on [s] (100; quick 20)")
     ap.add_argument("--stop-time", type=float, default=None, help="end [s] (300; quick 60)")
     ap.add_argument("--frequency", type=float, default=FREQUENCY, help="inlet [Hz] (0.5)")
     ap.add_argument("--amplitude", type=float, default=AMPLITUDE, help="inlet [Pa] (2e5)")
     ap.add_argument("--control", action="store_true",
                     help="also run with the inlet air at the environment temperature")
-    ap.add_argument("--solver", default="idas")
-    ap.add_argument("--rtol", type=float, default=1e-5)
-    ap.add_argument("--atol", type=float, default=1e-6)
+    tc.add_solver_args(ap)
     args = ap.parse_args(argv)
-    cells = args.cells if args.cells is not None else (5 if args.quick else tc.N_CELLS)
+    cells = tc.cells_of(args)
     t_on = args.t_on if args.t_on is not None else (20.0 if args.quick else T_ON)
     stop = args.stop_time if args.stop_time is not None else (60.0 if args.quick else STOP_TIME)
     out = Path(args.out)

@@ -45,7 +45,7 @@ def test_pendulum_index3_two_states():
     constraint = 4
     assert cs.pantelides.differentiated[constraint] == 2
     assert st.differentiated_equations == 4
-    assert set(m.states) <= {"x", "y", "vx", "vy"}
+    assert m.states == ["x", "vx"]  # structural choice (the same with y, vy fixed instead)
     assert len(m.problem.x_names) == 2
 
 

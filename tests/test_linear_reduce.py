@@ -28,10 +28,10 @@ from acausal.errors import StructurallySingularError
 from acausal.library.electrical import (
     Capacitor,
     ConstantCurrent,
-    ConstantVoltage,
     Ground,
     Resistor,
 )
+from acausal.library.examples import RC
 
 
 class HiddenOffset(Model):
@@ -271,25 +271,13 @@ def test_deterministic():
 
 
 def test_nothing_changes_without_hidden_constraints():
-    class RC(Model):
-        src = ConstantVoltage(V=1.0)
-        r = Resistor(R=1.0)
-        c = Capacitor(C=1.0)
-        g = Ground()
-
-        def equations(self):
-            ac.connect(self.src.p, self.r.p)
-            ac.connect(self.r.n, self.c.p)
-            ac.connect(self.c.n, self.g.p)
-            ac.connect(self.src.n, self.g.p)
-            return []
-
     g, flat = _graph(RC)
     before = ([list(r) for r in g.structure.incidence], list(g.structure.eq_names),
               [str(r) for r in g.residuals])
     res = reduce_linear(g, flat)
     assert res.hidden == [] and res.cleaned == [] and res.n_core == 0
-    assert res.n_linear > 0
+    # only r.v = r.p.v - r.n.v: the others have parameter coefficients (r.R, c.C)
+    assert res.n_linear == 1
     assert before == ([list(r) for r in g.structure.incidence], list(g.structure.eq_names),
                       [str(r) for r in g.residuals])
 

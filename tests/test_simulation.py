@@ -88,6 +88,9 @@ def test_params_change_without_recompiling():
     a = m.simulate(1.0, params={"r.R": 10.0})
     b = m.simulate(1.0, params={"r.R": 5.0})
     assert b["c.v"][-1] > a["c.v"][-1]
+    # c.v(1) = V (1 - exp(-1 / (R C))), V = 2, C = 0.1
+    assert a["c.v"][-1] == pytest.approx(2.0 * (1.0 - math.exp(-1.0)), rel=1e-5)
+    assert b["c.v"][-1] == pytest.approx(2.0 * (1.0 - math.exp(-2.0)), rel=1e-5)
     with pytest.raises(ac.errors.ParameterError):
         m.simulate(1.0, params={"r.RR": 1.0})
 
@@ -111,6 +114,10 @@ def test_top_level_sweep_and_linearize_accept_a_compiled_model():
                   progress=False)
     assert len(df) == 2 and df["error"].isna().all()
     assert df["s_end"].iloc[1] > df["s_end"].iloc[0]
+    # x'' + 0.4 x' + 4 x = u from x = 1, v = 0: the free response plus, for u = 1, the step
+    a, wd = 0.2, math.sqrt(4.0 - 0.2 ** 2)
+    free = math.exp(-a) * (math.cos(wd) + a / wd * math.sin(wd))
+    assert df["s_end"].tolist() == pytest.approx([free, free + (1.0 - free) / 4.0], abs=1e-5)
 
 
 def _final_position(res):

@@ -23,13 +23,12 @@ E = ca.SX(0, 1)
 
 
 def msd_exact(t, m=1.0, c=0.4, k=4.0, s0=1.0, v0=0.0):
+    """Position of the underdamped ``m s'' + c s' + k s = 0`` from ``s(0) = s0, v(0) = v0``."""
     w = np.sqrt(k / m)
     zeta = c / (2 * np.sqrt(k * m))
     wd = w * np.sqrt(1 - zeta**2)
     a = zeta * w
-    s = np.exp(-a * t) * (s0 * np.cos(wd * t) + (v0 + a * s0) / wd * np.sin(wd * t))
-    v = np.gradient(s, t)  # only for plausibility, not used in tight checks
-    return s, v
+    return np.exp(-a * t) * (s0 * np.cos(wd * t) + (v0 + a * s0) / wd * np.sin(wd * t))
 
 
 # ---------------------------------------------------------------------- accuracy
@@ -48,7 +47,7 @@ def test_mass_spring_damper_matches_the_analytic_solution_and_loses_energy():
     P = ex.mass_spring_damper()
     for solver in ("idas", "cvodes", "LSODA", "DOP853"):
         res = simulate(P, 10.0, solver, rtol=1e-9, atol=1e-11, n_points=401)
-        s_exact, _ = msd_exact(res.time)
+        s_exact = msd_exact(res.time)
         assert np.max(np.abs(res["mass.s"] - s_exact)) < 1e-6, solver
         energy = res["energy"]
         assert np.all(np.diff(energy) <= 1e-9), solver  # damping only removes energy

@@ -101,6 +101,8 @@ def test_list_of_points_and_dict_metrics():
     assert list(df.columns[:2]) == ["v_end", "i_start"]
     np.testing.assert_allclose(df["i_start"], [1.0, 0.25])
     assert df.loc[1.0, "v_end"] > df.loc[4.0, "v_end"]  # larger R charges slower
+    for R in (1.0, 4.0):
+        assert df.loc[R, "v_end"] == pytest.approx(expected_final(R, 0.5, t=2.0), abs=1e-5)
 
 
 def test_a_failing_point_is_reported_and_the_others_return():

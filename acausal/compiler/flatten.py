@@ -9,7 +9,6 @@ produced it, and the parameters with their values. Connection equations are gene
 from __future__ import annotations
 
 import contextlib
-import gc
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -20,6 +19,7 @@ from .. import core
 from ..core import Component, Connector, Model, _Context, collect_equations
 from ..errors import BalanceError, ModelDefinitionError, PartialModelError
 from . import connections
+from .structure import gc_paused
 
 
 @dataclass
@@ -217,26 +217,6 @@ def _walk(inst: Component):
         stack.extend(reversed(c._children))
 
 
-@contextlib.contextmanager
-def paused_gc() -> Iterator[None]:
-    """Suspend Python's cyclic garbage collector while a compiler pass runs (also usable as
-    a decorator, ``@paused_gc()``).
-
-    The passes create hundreds of thousands of small objects that all stay alive until the
-    pass ends; every few thousand allocations the collector would traverse them all again,
-    which costs about a third of the compile time of a large model. Reference counting still
-    frees everything that is not in a cycle; cycles are collected when the collector
-    resumes. Nested uses are harmless.
-    """
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
-
-
 _BINARY = {"__add__": (ca.OP_ADD, False), "__radd__": (ca.OP_ADD, True),
            "__sub__": (ca.OP_SUB, False), "__rsub__": (ca.OP_SUB, True),
            "__mul__": (ca.OP_MUL, False), "__rmul__": (ca.OP_MUL, True),
@@ -287,7 +267,7 @@ def fast_sx_operators() -> Iterator[None]:
                 setattr(ca.SX, name, method)
 
 
-@paused_gc()
+@gc_paused
 @fast_sx_operators()
 def flatten(model: Component | type, overrides: Mapping[str, Any] | None = None, *,
             check_balance: bool = True) -> FlatSystem:

@@ -77,9 +77,9 @@ class LinearInfo:
     dep_indptr[k+1]]`` (none: a constant or parameter expression). ``offset`` is the residual
     at zero unknowns, with ``offset_is_const``/``offset_value``/``offset_time`` likewise.
 
-    List form (``rows``, ``coef``, ``coef_dep``, ``coef_const``, ``offset_const``), built on
-    first use: ``rows[e]`` lists ``(v, k)`` pairs, equation ``e`` contains unknown ``v`` with
-    coefficient index ``k``; ``coef_const[k]`` is the constant value or None.
+    List form (``rows``, ``coef_const``), built on first use: ``rows[e]`` lists ``(v, k)``
+    pairs, equation ``e`` contains unknown ``v`` with coefficient index ``k``;
+    ``coef_const[k]`` is the constant value or None.
     """
 
     def __init__(self, indptr: np.ndarray, cols: np.ndarray, coef_vec: ca.SX,
@@ -116,24 +116,9 @@ class LinearInfo:
         return [[(cols[k], k) for k in range(p[e], p[e + 1])] for e in range(len(p) - 1)]
 
     @cached_property
-    def coef(self) -> list[ca.SX]:
-        return ca.vertsplit(self.coef_vec) if self.coef_vec.numel() else []
-
-    @cached_property
-    def coef_dep(self) -> list[list[int]]:
-        d = self.dep_cols.tolist()
-        p = self.dep_indptr.tolist()
-        return [d[p[k]:p[k + 1]] for k in range(len(p) - 1)]
-
-    @cached_property
     def coef_const(self) -> list[float | None]:
         return [float(v) if c else None
                 for c, v in zip(self.coef_is_const.tolist(), self.coef_value.tolist())]
-
-    @cached_property
-    def offset_const(self) -> list[float | None]:
-        return [float(v) if c else None
-                for c, v in zip(self.offset_is_const.tolist(), self.offset_value.tolist())]
 
 
 def sparsity(residuals: ca.SX, unknowns: ca.SX) -> tuple[np.ndarray, np.ndarray]:

@@ -45,7 +45,7 @@ import casadi as ca
 
 from ..errors import Located, StructurallySingularError
 from .flatten import FlatEquation, FlatSystem
-from .graph import SymbolicGraph
+from .graph import SymbolicGraph, _fmt, _located_eq, _located_var, check_structure
 from .linear import analyse
 from .solve import LINEAR_CONSTANT
 from .structure import UNMATCHED, gc_paused
@@ -130,9 +130,10 @@ def _linear_rows(g: SymbolicGraph) -> tuple[dict[int, list[int]], dict[int, list
 
 
 def _clean(g: SymbolicGraph, suspect: dict[int, list[int]], linear: dict[int, list[int]]
-           ) -> dict[int, ca.SX]:
+           ) -> dict[int, tuple[ca.SX, dict[int, float]]]:
     """Re-analyse the suspect rows that are affine in form; those whose only other occurrences
-    have a zero coefficient join ``linear``, without them. Returns their new residuals."""
+    have a zero coefficient join ``linear``, without them. Returns their new residuals and
+    (nonzero) coefficients."""
     eqs = [e for e in sorted(suspect) if _affine(g.residuals[e], 8 * len(suspect[e]) + 32)]
     if not eqs:
         return {}
@@ -140,16 +141,17 @@ def _clean(g: SymbolicGraph, suspect: dict[int, list[int]], linear: dict[int, li
     R = ca.vertcat(*[g.residuals[e] for e in eqs])
     U = ca.vertcat(*[g.symbols[v] for v in cols])
     info = analyse(R, U, g.t)
-    cleaned: dict[int, ca.SX] = {}
+    cleaned: dict[int, tuple[ca.SX, dict[int, float]]] = {}
     for le, e in enumerate(eqs):
         row = info.rows[le]
         consts = [info.coef_const[k] for _, k in row]
         if any(c is None for c in consts):
             continue
-        keep = [cols[c] for (c, _), k in zip(row, consts) if k != 0.0]
+        keep = {cols[c]: k for (c, _), k in zip(row, consts) if k != 0.0}
         zero = [g.symbols[cols[c]] for (c, _), k in zip(row, consts) if k == 0.0]
-        linear[e] = keep
-        cleaned[e] = ca.substitute(g.residuals[e], ca.vertcat(*zero), ca.DM.zeros(len(zero)))
+        linear[e] = list(keep)
+        cleaned[e] = (ca.substitute(g.residuals[e], ca.vertcat(*zero), ca.DM.zeros(len(zero))),
+                      keep)
     return cleaned
 
 
@@ -360,8 +362,6 @@ def reduce_linear(g: SymbolicGraph, flat: FlatSystem) -> LinearReduction:
                 replace[e] = _primitive(dict(elim.rows[e]), dict(elim.comb[e]))
     if zero or replace or cleaned:
         # a structurally singular system gets the structural diagnosis, on its own equations
-        from .pipeline import check_structure
-
         check_structure(g, flat)
     if zero:
         _raise_dependent(g, flat, elim.comb[zero[0]], linear)
@@ -370,14 +370,14 @@ def reduce_linear(g: SymbolicGraph, flat: FlatSystem) -> LinearReduction:
                      for e in sorted(replace)]
     for e in sorted(cleaned):  # cleaned rows change even when they take part in no combination
         if e not in replace:
-            _set_row(g, e, cleaned[e], g.origins[e],
-                     {v: _coef(g, e, v, cleaned) for v in linear[e]})
+            _set_row(g, e, cleaned[e][0], g.origins[e], cleaned[e][1])
     return result
 
 
-def _coef(g: SymbolicGraph, e: int, v: int, cleaned: dict[int, ca.SX]) -> float:
+def _coef(g: SymbolicGraph, e: int, v: int,
+          cleaned: dict[int, tuple[ca.SX, dict[int, float]]]) -> float:
     if e in cleaned:
-        return float(ca.jacobian(cleaned[e], g.symbols[v]))
+        return cleaned[e][1][v]
     return float(g.coef[(e, v)])
 
 
@@ -439,8 +439,6 @@ def _replace_all(g: SymbolicGraph,
 def _raise_dependent(g: SymbolicGraph, flat: FlatSystem, comb: dict[int, Fraction],
                      linear: dict[int, list[int]]) -> None:
     """Report equations whose combination ``comb`` vanishes: redundant or contradicting."""
-    from .pipeline import _fmt, _located_eq, _located_var
-
     s = g.structure
     eqs = sorted(comb)
     off = ca.simplify(_combine(comb, _offsets(g, sorted(comb))))

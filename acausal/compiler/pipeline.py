@@ -12,13 +12,17 @@ from typing import Any
 
 import casadi as ca
 
-from ..errors import Located, StructurallySingularError
+from ..errors import StructurallySingularError
 from .alias import AliasResult, eliminate_aliases
 from .blt import blt
-from .flatten import FlatSystem, _short, flatten, paused_gc
+from .flatten import FlatSystem, flatten
 from .graph import (
     SymbolicGraph,
+    _fmt,
+    _located_eq,
+    _located_var,
     build_graph,
+    check_structure,
     differentiate_equation,
     ensure_symbols,
     parameter_zero_test,
@@ -27,7 +31,7 @@ from .index_reduction import PantelidesResult, StateSelection, dummy_derivatives
 from .linear_reduce import reduce_linear
 from .matching import dulmage_mendelsohn, maximum_matching
 from .solve import LINEAR_VARIABLE
-from .structure import UNMATCHED, Structure
+from .structure import UNMATCHED, Structure, gc_paused
 from .tearing import TornBlock, tear
 
 
@@ -91,88 +95,6 @@ class CausalSystem:
         return self.graph.structure
 
 
-def _located_eq(g: SymbolicGraph, e: int) -> Located:
-    o = g.origins[e]
-    text = g.structure.eq_names[e] if e < len(g.structure.eq_names) else f"{o.lhs} == {o.rhs}"
-    if o.kind == "differentiated" and not text.startswith("der("):
-        text = f"der({text})"
-    return Located(text, o.component, _short(o.source))
-
-
-def _located_var(g: SymbolicGraph, v: int) -> Located:
-    var = g.variables[v]
-    return Located(var.name, var.component, _short(var.source))
-
-
-def _fmt(items: list[Located], limit: int = 12) -> str:
-    s = "\n".join(f"    {i}" for i in items[:limit])
-    if len(items) > limit:
-        s += f"\n    ... and {len(items) - limit} more"
-    return s
-
-
-def check_structure(g: SymbolicGraph, flat: FlatSystem, system: str = "model") -> None:
-    """Raise :class:`StructurallySingularError` unless the system is structurally regular.
-
-    Each variable is identified with its derivatives (Pantelides' criterion), so a high-index
-    but regular system passes; the message names the over-determined equations and the
-    under-determined variables with their components and source lines.
-    """
-    s = g.structure
-    roots = s.roots()
-    chain_inc = [sorted({roots[v] for v in row}) for row in s.incidence]
-    allowed = [roots[v] == v for v in range(s.n_vars)]
-    n_chains = sum(allowed)
-    eq_match, var_match = maximum_matching(chain_inc, s.n_vars, var_allowed=allowed)
-    ok_eqs = all(m != UNMATCHED for m in eq_match)
-    ok_vars = all(var_match[v] != UNMATCHED for v in range(s.n_vars) if allowed[v])
-    if ok_eqs and ok_vars:
-        return
-    dm = dulmage_mendelsohn(chain_inc, s.n_vars, eq_match, var_match, var_allowed=allowed)
-    extra = [_located_eq(g, e) for e in dm.overdetermined_eqs]
-    hidden = [Located(f"{o.lhs} == {o.rhs}", o.component, _short(o.source))
-              for o in g.alias_sources(dm.overdetermined_eqs)]
-    under = [_located_var(g, v) for v in dm.underdetermined_vars]
-    n_eq = s.n_eqs
-    lines = [f"The {system} is structurally singular: {len(flat.equations)} equations for "
-             f"{sum(1 for v in flat.variables if v.kind != 'derivative')} unknowns (each "
-             f"variable counted together with its derivatives; {n_eq} equations for "
-             f"{n_chains} unknowns after alias elimination)."]
-    if n_eq > n_chains:
-        lines[0] += f" There are {n_eq - n_chains} equation(s) too many."
-    elif n_eq < n_chains:
-        lines[0] += f" There are {n_chains - n_eq} equation(s) missing."
-    if extra:
-        lines.append("Over-determined: these equations cannot all hold for their variables "
-                     "(one is redundant or conflicting; which one is a best guess):")
-        lines.append(_fmt(extra))
-        if dm.overdetermined_vars:
-            lines.append("  ...for the variables: " + ", ".join(
-                g.variables[v].name for v in dm.overdetermined_vars[:12]))
-        if hidden:
-            lines.append("  ...after alias elimination substituted these equations into them "
-                         "(the conflict may be among them):")
-            lines.append(_fmt(hidden))
-            extra = extra + hidden
-    if under:
-        lines.append("Under-determined: no equation determines these variables "
-                     "(best guess):")
-        lines.append(_fmt(under))
-    unconnected = [c for c in flat.unconnected]
-    if unconnected and under:
-        lines.append("Unconnected connectors (their flows were set to zero): " +
-                     ", ".join(unconnected[:12]))
-    bad = [b for b in flat.balance if not b["balanced"] and not b["exempt"]]
-    for b in bad[:3]:
-        lines.append(f"Component {b['component'] or '<top>'} (class {b['cls']}, "
-                     f"{_short(b['source'])}) has {b['n_equations']} equations for "
-                     f"{b['n_unknowns']} unknowns by Modelica's local balance rule.")
-    raise StructurallySingularError("\n".join(lines), system=system, n_equations=n_eq,
-                                    n_unknowns=n_chains, extra_equations=extra,
-                                    underdetermined_variables=under,
-                                    unconnected=list(flat.unconnected))
-
-
 def _is_linear_block(g: SymbolicGraph, eqs: list[int], vars_: list[int]) -> bool:
     R = ca.vertcat(*[g.residuals[e] for e in eqs])
     V = ca.vertcat(*[g.symbols[v] for v in vars_])
@@ -182,7 +104,7 @@ def _is_linear_block(g: SymbolicGraph, eqs: list[int], vars_: list[int]) -> bool
     return ca.jacobian(ca.vertcat(*J.nonzeros()), V).nnz() == 0
 
 
-@paused_gc()
+@gc_paused
 def analyse_structure(flat: FlatSystem, options: CompileOptions | None = None
                       ) -> CausalSystem:
     """Run every structural pass on a flat system and return the causal plan."""
@@ -286,13 +208,10 @@ def _tear_preferring_safe(g: SymbolicGraph, eqs: list[int], vars_: list[int],
     torn = tear(eqs, vars_, s.incidence, s.solvable, priority=priority)
     if not g.variable_coefficients:
         return torn
-    safe = dict(enumerate(s.solvable))
-    risky = False
-    for e in eqs:
-        row = [v for v in s.solvable[e] if g.kinds.get((e, v)) != LINEAR_VARIABLE]
-        risky |= len(row) != len(s.solvable[e])
-        safe[e] = row
-    if not risky:
+    # ``tear`` reads ``solvable`` only for the block's equations: build just those rows.
+    safe = {e: [v for v in s.solvable[e] if g.kinds.get((e, v)) != LINEAR_VARIABLE]
+            for e in eqs}
+    if all(len(safe[e]) == len(s.solvable[e]) for e in eqs):
         return torn
     torn_safe = tear(eqs, vars_, s.incidence, safe, priority=priority)
     return torn if torn.n_tearing < torn_safe.n_tearing else torn_safe

@@ -1,8 +1,9 @@
 """Causal solve: the one solvability rule, and explicit solutions of single equations.
 
-:func:`solvability` decides whether an equation can be solved explicitly for a variable; the
-graph builder, tearing and the code generator all use it, so the torn sizes and the generated
-code always agree.
+:func:`linear_kinds` (linear occurrences, from their coefficients) and :func:`invert` (single
+nonlinear occurrences) decide whether an equation can be solved explicitly for a variable; the
+graph builder records the result on every edge, and tearing and the code generator read it
+from there, so the torn sizes and the generated code always agree.
 
 The rule
 --------
@@ -66,34 +67,6 @@ def linear_kinds(coef_is_const: np.ndarray, coef_value: np.ndarray,
     if variable_coefficients:
         kinds[~coef_is_const & coef_has_dep] = LINEAR_VARIABLE
     return kinds
-
-
-def classify_linear(coef_const: float | None, coef_dep: list[int], v: int,
-                    coef_expr: ca.SX | None = None, *, variable_coefficients: bool = True
-                    ) -> str | None:
-    """Solvability kind of a *linear* occurrence from its coefficient (or None).
-
-    ``coef_dep`` lists the unknowns the coefficient depends on; ``v`` itself in it means the
-    occurrence is nonlinear, which this function does not decide (see :func:`invert`).
-    (A non-constant coefficient is never identically zero: CasADi folds ``0*x`` to 0, so
-    ``coef_expr`` is not needed and kept only for the signature.)
-    """
-    if v in coef_dep:
-        return None
-    const = coef_const is not None
-    return linear_kinds(np.array([const]), np.array([coef_const if const else np.nan]),
-                        np.array([bool(coef_dep)]),
-                        variable_coefficients=variable_coefficients)[0]
-
-
-def solvability(residual: ca.SX, v: ca.SX, coef_const: float | None, coef_dep: list[int],
-                v_index: int, coef_expr: ca.SX | None = None, *,
-                variable_coefficients: bool = True) -> str | None:
-    """The solvability kind of ``residual = 0`` for ``v``, or None if it must stay a residual."""
-    if v_index not in coef_dep:
-        return classify_linear(coef_const, coef_dep, v_index, coef_expr,
-                               variable_coefficients=variable_coefficients)
-    return INVERTIBLE if invert(residual, v) is not None else None
 
 
 def solve_linear(residual: ca.SX, v: ca.SX, coef: ca.SX) -> ca.SX:

@@ -272,21 +272,6 @@ class ProblemFunctions:
         xd = self._ode_of_z(t, x, z, p)
         return ca.if_else(ok, xd, ca.MX(ca.DM.nan(self.nx, 1)), True), z
 
-    def z_converged(self, z: np.ndarray, t: float, x: np.ndarray, p: np.ndarray) -> bool:
-        """The convergence test of :attr:`z_solver`, numerically (for diagnosis)."""
-        if not np.all(np.isfinite(z)):
-            return False
-        with np.errstate(all="ignore"):
-            r = np.asarray(self.alg_of_z(z, t, x, p)).ravel()
-            J = self.alg_jac_z(z, t, x, p)
-        if not np.all(np.isfinite(r)):
-            return False
-        try:
-            step = np.linalg.lstsq(np.asarray(J.full()), r, rcond=None)[0]
-        except np.linalg.LinAlgError:
-            return False
-        return bool(np.max(np.abs(step)) <= 1e3 * Z_STEP_TOL * (1 + np.max(np.abs(z))))
-
     def _rhs_pair(self) -> tuple[ca.Function, ca.Function]:
         P = self.problem
         if self.nz == 0:

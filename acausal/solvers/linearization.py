@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
-from acausal.errors import SolverError
+from acausal.errors import OptionError, SolverError
 from acausal.solvers.counters import BUILD_COUNTS
 from acausal.solvers.functions import get_functions
 from acausal.solvers.initialization import initialize
@@ -212,11 +212,11 @@ def linearize(problem: DAEProblem, at: Result | Mapping[str, float] | None = Non
     for n in inputs:
         if n not in P._p_index:
             raise unknown_name(f"input {n!r} is not a parameter of {P.name}", path=P.name,
-                                   name=n, candidates=P.p_names)
+                               name=n, candidates=P.p_names)
     for n in outputs:
         if n not in P.outputs:
             raise unknown_name(f"output {n!r} is not a variable of {P.name}",
-                                   path=P.name, name=n, candidates=list(P.outputs))
+                               path=P.name, name=n, candidates=list(P.outputs))
     t_op, x, z, p = _operating_point(P, at, params, t)
     f = _jacobian_function(P, inputs, outputs)
     with np.errstate(all="ignore"):
@@ -235,8 +235,6 @@ def linearize(problem: DAEProblem, at: Result | Mapping[str, float] | None = Non
     # CasADi gives (0, 0) for empty Jacobians; python-control needs the exact shapes
     n_x, n_u, n_y = P.n_x, len(inputs), len(outputs)
     if n_u == 0 and n_y > 0:
-        from ..errors import OptionError
-
         raise OptionError(f"linearize({P.name}): python-control cannot represent a system "
                           "with outputs but no inputs; name at least one input (a top-level "
                           f"RealInput: {', '.join(P.inputs) or 'none in this model'})")

@@ -335,10 +335,7 @@ class DAEProblem:
             outside = np.flatnonzero(~((self.p_min <= arr) & (arr <= self.p_max)))
             if outside.size:
                 k = int(outside[0])
-                raise ParameterError(
-                    f"parameter {self.p_names[k]!r} of {self.name} = {arr[k]:g} is outside "
-                    f"its bounds [{self.p_min[k]:g}, {self.p_max[k]:g}]",
-                    path=self.p_names[k], value=float(arr[k]))
+                raise self._outside_bounds(k, self.p_names[k], arr[k], float(arr[k]))
             return arr.copy()
         for key, value in params.items():
             k = self._p_index.get(key)
@@ -353,10 +350,13 @@ class DAEProblem:
                 raise ParameterError(f"parameter {key!r} of {self.name} must be a real number,"
                                      f" got {value!r}", path=str(key), value=value) from None
             if not self.p_min[k] <= values[k] <= self.p_max[k]:
-                raise ParameterError(
-                    f"parameter {key!r} of {self.name} = {values[k]:g} is outside its bounds "
-                    f"[{self.p_min[k]:g}, {self.p_max[k]:g}]", path=str(key), value=value)
+                raise self._outside_bounds(k, key, values[k], value)
         return values
+
+    def _outside_bounds(self, k: int, key: str, v: float, value: Any) -> ParameterError:
+        return ParameterError(
+            f"parameter {key!r} of {self.name} = {v:g} is outside its bounds "
+            f"[{self.p_min[k]:g}, {self.p_max[k]:g}]", path=str(key), value=value)
 
     def parameter_dict(self, p: np.ndarray | None = None) -> dict[str, float]:
         """Name -> value of a parameter vector (the defaults when `p` is None)."""

@@ -153,8 +153,8 @@ class Result:
 
     def _unknown(self, name: str) -> UnknownNameError:
         return unknown_name(f"no variable {name!r} in the result of {self.problem.name}",
-                                path=self.problem.name, name=name,
-                                candidates=list(self.problem.outputs))
+                            path=self.problem.name, name=name,
+                            candidates=list(self.problem.outputs))
 
     def _evaluate(self, name: str) -> np.ndarray:
         cached = self._values.get(name)

@@ -70,8 +70,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from acausal import errors
-from acausal.errors import EvaluationError, SolverError
+from acausal.errors import EvaluationError, OptionError, SolverError
 from acausal.solvers.counters import BUILD_COUNTS
 from acausal.solvers.functions import ProblemFunctions, freeze, get_functions
 from acausal.solvers.initialization import initialize, nonfinite_outputs
@@ -111,16 +110,6 @@ _FLAG_HINTS = {
     "FIRST_RES_FAIL": "the first residual evaluation failed",
     "FIRST_RHSFUNC_ERR": "the first right-hand side evaluation failed",
 }
-
-
-def bad_option(message: str) -> Exception:
-    """The exception for an invalid option value (solver name, time grid, limits).
-
-    ``acausal.errors.OptionError`` (an AcausalError and a ValueError) once the errors module
-    defines it, a plain ValueError until then.
-    """
-    cls = getattr(errors, "OptionError", ValueError)
-    return cls(message)
 
 
 try:  # the C function: signal.signal wraps it in enum conversions costing ~40 us a call
@@ -184,14 +173,14 @@ class _Grid:
              n_points: int | None) -> _Grid:
         start, stop = float(start), float(stop)
         if not np.isfinite(start) or not np.isfinite(stop) or not stop > start:
-            raise bad_option(f"stop_time ({stop:g}) must be finite and after start_time "
-                             f"({start:g})")
+            raise OptionError(f"stop_time ({stop:g}) must be finite and after start_time "
+                              f"({start:g})")
         if output_interval is not None and n_points is not None:
-            raise bad_option("give output_interval or n_points, not both")
+            raise OptionError("give output_interval or n_points, not both")
         if output_interval is not None:
             dt = float(output_interval)
             if not dt > 0:
-                raise bad_option("output_interval must be positive")
+                raise OptionError("output_interval must be positive")
             n = int(np.floor((stop - start) / dt * (1 + 1e-12)))
             if n == 0:
                 return cls(np.array([start, stop]), stop - start, 1)
@@ -202,7 +191,7 @@ class _Grid:
             return cls(t, dt, n)
         n_points = 500 if n_points is None else int(n_points)
         if n_points < 2:
-            raise bad_option("n_points must be at least 2")
+            raise OptionError("n_points must be at least 2")
         dt = (stop - start) / (n_points - 1)
         t = start + dt * np.arange(n_points)
         t[-1] = stop
@@ -225,7 +214,7 @@ def _canonical_solver(solver: str) -> str:
                               cutoff=0.4)
     close = [s for c in close for s in SOLVERS if s.lower() == c]
     hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
-    raise bad_option(f"unknown solver {solver!r}{hint} (one of {', '.join(SOLVERS)})")
+    raise OptionError(f"unknown solver {solver!r}{hint} (one of {', '.join(SOLVERS)})")
 
 
 def _flag_message(text: str) -> str:
@@ -301,6 +290,11 @@ class _Diagnosis:
 _MAX_EQUATIONS_SHOWN = 6
 
 
+def _block_of(P: DAEProblem, name: str) -> str:
+    """Description of the torn block that solves algebraic variable `name`."""
+    return P.block_of_z.get(name, f"algebraic system of {name}")
+
+
 def _singular_blocks(fns: ProblemFunctions, t: float, x: np.ndarray, z: np.ndarray,
                      p: np.ndarray) -> list[str]:
     """Tearing variables of the torn blocks whose Jacobian ``d residuals / d tearing
@@ -319,7 +313,7 @@ def _singular_blocks(fns: ProblemFunctions, t: float, x: np.ndarray, z: np.ndarr
         return []
     groups: dict[str, list[int]] = {}
     for j, n in enumerate(P.z_names):
-        groups.setdefault(P.block_of_z.get(n, f"algebraic system of {n}"), []).append(j)
+        groups.setdefault(_block_of(P, n), []).append(j)
     bad: list[str] = []
     for idx in groups.values():
         sub = J[np.ix_(idx, idx)]
@@ -400,17 +394,15 @@ def _diagnose(fns: ProblemFunctions, t_last: float, x: np.ndarray, z: np.ndarray
     singular = _singular_blocks(fns, t_last, xs, zl, p) if P.n_z and not nan_outputs else []
     if not bad_z:
         bad_z = singular or (list(P.z_names) if torn else [])
-    def block_of(n: str) -> str:
-        return P.block_of_z.get(n, f"algebraic system of {n}")
-
+    block_of = {n: _block_of(P, n) for n in P.z_names}
     blocks: dict[str, list[str]] = {}
     for n in bad_z:
-        blocks.setdefault(block_of(n), [])
+        blocks.setdefault(block_of[n], [])
     for n in P.z_names:
-        if block_of(n) in blocks:
-            blocks[block_of(n)].append(n)
-    equations = [P.residual_names[j] for j, n in enumerate(P.z_names) if block_of(n) in blocks]
-    singular_blocks = list(dict.fromkeys(block_of(n) for n in singular if n in bad_z))
+        if block_of[n] in blocks:
+            blocks[block_of[n]].append(n)
+    equations = [P.residual_names[j] for j, n in enumerate(P.z_names) if block_of[n] in blocks]
+    singular_blocks = list(dict.fromkeys(block_of[n] for n in singular if n in bad_z))
     return _Diagnosis(suspects + [n for n in bad_z if n not in suspects], blocks,
                       nan_outputs, equations, singular_blocks)
 
@@ -682,12 +674,12 @@ class _Failure(Exception):
     """
 
     def __init__(self, t: float, message: str, *, t_trial: float | None = None,
-                 torn: bool = False, nan: bool | None = None) -> None:
+                 torn: bool = False) -> None:
         super().__init__(message)
         self.t = t
         self.t_trial = t if t_trial is None else t_trial
         self.torn = torn
-        self.nan = _nan_caused(message) if nan is None else nan
+        self.nan = _nan_caused(message)
 
 
 _NAN_MARKERS = ("RES_ERR", "RES_FAIL", "RHSFUNC", "LSETUP_FAIL", "infs or NaNs", "NaN",
@@ -776,10 +768,10 @@ def _run_scipy(fns: ProblemFunctions, method: str, grid: _Grid, x0: np.ndarray,
     def fun(t: float, y: np.ndarray) -> np.ndarray:
         xd, zz = rhs(t, y, p, guess[0])
         zz = np.asarray(zz).ravel()
-        if zz.size and np.all(np.isfinite(zz)):
+        if zz.size and np.isfinite(zz).all():  # ndarray.all: a third of np.all's overhead
             guess[0] = zz
         xd = np.asarray(xd).ravel()
-        if not np.all(np.isfinite(xd)):
+        if not np.isfinite(xd).all():
             nonfinite[0] = True
         return xd
 
@@ -822,15 +814,13 @@ def _run_scipy(fns: ProblemFunctions, method: str, grid: _Grid, x0: np.ndarray,
                     # solution: locate the failure inside it.
                     t_fail = _first_nonfinite(fun, t_prev, y_prev, t_fail)
                 raise _Failure(t_fail, text,
-                               t_trial=float(solver.t) + float(solver.step_size or 0.0),
-                               nan=True if nonfinite[0] else None)
+                               t_trial=float(solver.t) + float(solver.step_size or 0.0))
             t_now = float(solver.t)
             # No progress: LSODA, for one, keeps "stepping" with h = 0 near a singularity.
             stalled = stalled + 1 if t_now - t_prev <= 4 * np.spacing(abs(t_now)) else 0
             if stalled >= 20:
                 raise _Failure(t_now, "the step size fell to the resolution of t (no "
-                               "progress): the solution blows up or is singular here",
-                               nan=False)
+                               "progress): the solution blows up or is singular here")
             if t_grid[j] <= t_now:
                 dense = solver.dense_output()
                 while j < len(t_grid) and t_grid[j] <= t_now:
@@ -915,7 +905,7 @@ def _run_algebraic(fns: ProblemFunctions, grid: _Grid, z0: np.ndarray, p: np.nda
             znew = np.asarray(fns.z_solver(zs, t, empty, p)).ravel()
         if not np.all(np.isfinite(znew)):
             raise _Failure(t, "the algebraic system has no solution near the previous one",
-                           torn=True, nan=False)
+                           torn=True)
         run.Z[j] = zs = znew
         run.reached = j
         if bar is not None:
@@ -1011,9 +1001,9 @@ def simulate(problem: DAEProblem, stop_time: float, solver: str = "idas", *,
         a torn block without solution or with a singular Jacobian), ``block`` (the
         descriptions of those blocks), ``equations`` (their residual equations) and
         ``partial_result`` (the Result up to the last output point reached).
-    ValueError
-        Invalid options (unknown solver with close matches, time grid, limits);
-        ``acausal.errors.OptionError`` once the errors module defines it.
+    OptionError
+        Invalid options (unknown solver with close matches, time grid, limits); an
+        :class:`~acausal.errors.OptionError` is also a ValueError.
 
     Examples
     --------
@@ -1025,7 +1015,7 @@ def simulate(problem: DAEProblem, stop_time: float, solver: str = "idas", *,
     for name, value in (("chunk_wall_time", chunk_wall_time), ("max_wall_time", max_wall_time),
                         ("max_step", max_step)):
         if value is not None and not value > 0:
-            raise bad_option(f"{name} must be positive or None, got {value!r}")
+            raise OptionError(f"{name} must be positive or None, got {value!r}")
     p = problem.parameter_vector(params)
     grid = _Grid.make(start_time, stop_time, output_interval, n_points)
     built0 = BUILD_COUNTS["integrator"]

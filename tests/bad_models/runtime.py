@@ -16,7 +16,8 @@ from acausal.errors import (
     SolverError,
     StructurallySingularError,
 )
-from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Resistor
+from acausal.library.electrical import Capacitor, Ground, Resistor
+from acausal.library.examples import RC
 
 from . import Case, decl_line, eq_line
 
@@ -48,21 +49,6 @@ class ParallelCapacitorsFixed(Model):
         connect(self.c1.n, self.g.p)
         connect(self.c2.n, self.g.p)
         connect(self.r.n, self.g.p)
-
-
-class FixedCurrentContradicts(Model):
-    """RC: the resistor current is fixed to 5 A, the capacitor voltage to 0 (0.2 A)."""
-
-    src = ConstantVoltage(V=2.0)
-    r = Resistor(R=10.0, i={"start": 5.0, "fixed": True})
-    c = Capacitor(C=0.1, v={"start": 0.0, "fixed": True})
-    g = Ground()
-
-    def equations(self):
-        connect(self.src.p, self.r.p)
-        connect(self.r.n, self.c.p)
-        connect(self.c.n, self.g.p)
-        connect(self.src.n, self.g.p)
 
 
 class NoRealSolution(Model):
@@ -248,19 +234,24 @@ def _variables_are(*names):
     return check
 
 
-def _evaluation_at(t, *names):
+def _near(t, tol, *names):
+    """The error happens within ``tol`` of time ``t`` and names each of ``names``."""
     def check(exc):
-        assert exc.time is not None and abs(exc.time - t) < 1e-12, exc.time
+        assert exc.time is not None and abs(exc.time - t) < tol, exc.time
         for n in names:
             assert n in exc.variables, exc.variables
     return check
 
 
+def _evaluation_at(t, *names):
+    return _near(t, 1e-12, *names)
+
+
 def _fails_near(t, tol, *names):
+    near = _near(t, tol, *names)
+
     def check(exc):
-        assert exc.time is not None and abs(exc.time - t) < tol, exc.time
-        for n in names:
-            assert n in exc.variables, exc.variables
+        near(exc)
         assert exc.partial_result is not None
         assert exc.partial_result.time[-1] <= exc.time + 1e-12
     return check
@@ -308,16 +299,7 @@ def _all(*checks):
     return check
 
 
-def _nan_near(t, tol, *names):
-    def check(exc):
-        assert exc.time is not None and abs(exc.time - t) < tol, exc.time
-        for n in names:
-            assert n in exc.variables, exc.variables
-    return check
-
-
 IE, EE, SE = InitializationError, EvaluationError, SolverError
-NO_NAN = "the integration stops in NaN"
 
 CASES = [
     Case("inconsistent_initialization", FixedValuesContradict, "simulate", IE,
@@ -329,8 +311,10 @@ CASES = [
          "initialize", IE, contains=("c1.v = 1", "c2.v = 2", "cannot hold together"),
          check=_variables_are("c1.v", "c2.v"),
          tags=frozenset({"inconsistent_initialization"})),
-    Case("fixed_current_contradicts_fixed_voltage", FixedCurrentContradicts, "initialize",
-         IE, contains=("r.i = 5", "c.v = 0"), check=_variables_are("r.i", "c.v"),
+    # RC: the resistor current fixed to 5 A, the capacitor voltage to 0 (0.2 A)
+    Case("fixed_current_contradicts_fixed_voltage", RC, "initialize", IE,
+         overrides={"r.i": {"start": 5.0, "fixed": True}},
+         contains=("r.i = 5", "c.v = 0"), check=_variables_are("r.i", "c.v"),
          tags=frozenset({"inconsistent_initialization"})),
     Case("initialization_without_real_solution", NoRealSolution, "initialize", IE,
          contains=("did not converge", "sq(y)", "<top>")),
@@ -348,19 +332,19 @@ CASES = [
          tags=frozenset({"nan"})),
     Case("negative_pressure_mid_run_idas", DrainedTank, "simulate", EE, stop_time=1.0,
          contains=("orifice.m_flow", "NaN"),
-         check=_nan_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
+         check=_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
     Case("negative_pressure_mid_run_cvodes", DrainedTank, "simulate", EE, stop_time=1.0,
          kwargs={"solver": "cvodes"}, contains=("orifice.m_flow", "NaN"),
-         check=_nan_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
+         check=_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
     Case("negative_pressure_mid_run_bdf", DrainedTank, "simulate", EE, stop_time=1.0,
          kwargs={"solver": "BDF"}, contains=("orifice.m_flow", "NaN"),
-         check=_nan_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
+         check=_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
     Case("negative_pressure_mid_run_radau", DrainedTank, "simulate", EE, stop_time=1.0,
          kwargs={"solver": "Radau"}, contains=("orifice.m_flow", "NaN"),
-         check=_nan_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
+         check=_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
     Case("negative_pressure_mid_run_rk45", DrainedTank, "simulate", EE, stop_time=1.0,
          kwargs={"solver": "RK45"}, contains=("orifice.m_flow", "NaN"),
-         check=_nan_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
+         check=_near(T_EMPTY, 0.01, "orifice.m_flow"), tags=frozenset({"nan"})),
     Case("diverging_solution_idas", BlowUp, "simulate", SE, stop_time=2.0,
          contains=("idas failed", "x", "TOO_MUCH_WORK"), check=_blow_up_kept(500),
          tags=frozenset({"solver_failure"})),
