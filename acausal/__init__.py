@@ -6,6 +6,10 @@ and :func:`compile` runs the structural compiler (alias elimination, matching, i
 reduction, BLT, tearing) and generates CasADi functions for simulation.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 from . import connectors, errors
 from .compiler.flatten import FlatSystem, flatten
 from .core import (
@@ -71,6 +75,11 @@ __all__ = [
 from .compiled import CompiledModel, compile  # noqa: E402
 from .compiler.pipeline import CompileOptions  # noqa: E402
 
+if TYPE_CHECKING:
+    import control
+
+    from .solvers import DAEProblem
+
 __all__ += ["CompiledModel", "compile", "CompileOptions"]
 
 
@@ -86,15 +95,18 @@ def sweep(model, grid, metric, stop_time, **kwargs):
     return _sweep(target, grid, metric, stop_time, **kwargs)
 
 
-def linearize(model, at=None, inputs=(), outputs=(), **kwargs):
+def linearize(model: CompiledModel | DAEProblem, *args: Any, **kwargs: Any
+              ) -> control.StateSpace:
     """Linearize ``model`` (a CompiledModel or DAEProblem) into a named ``control.StateSpace``.
 
-    See :func:`acausal.solvers.linearize`.
+    A compiled model stands for its ``problem``; every other argument, and its default, is
+    that of :func:`acausal.solvers.linearize` (passed through unchanged, so the two cannot
+    disagree on what an omitted ``inputs`` or ``outputs`` means).
     """
     from .solvers import linearize as _linearize
 
     target = model.problem if isinstance(model, CompiledModel) else model
-    return _linearize(target, at, list(inputs), list(outputs), **kwargs)
+    return _linearize(target, *args, **kwargs)
 
 
 __all__ += ["sweep", "linearize"]

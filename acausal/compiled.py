@@ -53,8 +53,7 @@ class CompiledModel:
         variable is solved from which equation."""
         from .compiler.report import report
 
-        if component:
-            self.statistics.for_component(component)  # raises UnknownNameError if unknown
+        self.statistics.check_component(component)
         return report(self.causal, component)
 
     def plot_incidence(self, ax: Any = None, component: str = ""):

@@ -10,6 +10,7 @@ modifications, and collects the equations with their origin (component path and 
 
 from __future__ import annotations
 
+import contextlib
 import inspect
 import itertools
 import numbers
@@ -436,6 +437,17 @@ def actualStream(x: Any) -> ca.SX:  # noqa: N802 - Modelica name
 # --------------------------------------------------------------------------------------
 
 
+@contextlib.contextmanager
+def _modifying(full: str) -> Iterator[None]:
+    """Re-raise an unknown name met while applying a modification of variable ``full`` as one
+    that names the variable (``modification of m.s: variable attribute 'startt' ...``)."""
+    try:
+        yield
+    except UnknownNameError as exc:
+        raise UnknownNameError(f"modification of {full}: {exc}", path=full,
+                               name=exc.name) from None
+
+
 def _collect_declarations(cls: type) -> dict[str, Any]:
     decls: dict[str, Any] = {}
     for klass in reversed(cls.__mro__):
@@ -647,25 +659,19 @@ class Component:
         full = self._qual(name)
         if nested and name in nested:
             used.add(name)
-            try:
+            with _modifying(full):
                 d = d.copy_with(**{k: self._resolve_binding(v)
                                    for k, v in nested[name].items()})
-            except UnknownNameError as exc:
-                raise UnknownNameError(f"modification of {full}: {exc}", path=full,
-                                       name=exc.name) from None
         if name in local:
             used.add(name)
             m = self._resolve_binding(local[name])
-            try:
+            with _modifying(full):
                 if isinstance(m, dict):
                     d = d.copy_with(**m)
                 elif isinstance(m, Variable):
                     d = m
                 else:
                     d = d.copy_with(start=m)
-            except UnknownNameError as exc:
-                raise UnknownNameError(f"modification of {full}: {exc}", path=full,
-                                       name=exc.name) from None
         syms = []
         for ename, idx in _element_names(full, d.shape):
             s = ca.SX.sym(ename)

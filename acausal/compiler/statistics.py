@@ -60,6 +60,12 @@ class Statistics:
         A block belongs to the subtree when all its equations originate there. ``exclude``
         removes sub-trees (``for_component("valve1", exclude=["valve1.actuator"])``).
         """
+        self.check_component(path)
+        return compute(self._cs, path, tuple(exclude))
+
+    def check_component(self, path: str) -> None:
+        """Raise :class:`~acausal.errors.UnknownNameError` (with close matches) unless ``path``
+        is ``""`` or a component of the model; cheap, for callers that need only the check."""
         if self._cs is None:
             raise ValueError("statistics without their compiled system")
         from ..errors import UnknownNameError
@@ -69,7 +75,6 @@ class Statistics:
         if path and not any(_in(c, path) for c in comps):
             raise UnknownNameError(f"no component {path!r} in {self._cs.flat.name}",
                                    name=path, candidates=sorted(c for c in comps if c))
-        return compute(self._cs, path, tuple(exclude))
 
     def __str__(self) -> str:
         where = f" of {self.component}" if self.component else ""
