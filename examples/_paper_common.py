@@ -27,6 +27,7 @@ if str(HERE) not in sys.path:
 
 import cloudpickle  # noqa: E402
 import oscillation_test_case as otc  # noqa: E402
+from _plotting import pyplot as pyplot  # noqa: E402  (re-exported: pc.pyplot())
 
 cloudpickle.register_pickle_by_value(otc)
 cloudpickle.register_pickle_by_value(sys.modules[__name__])
@@ -124,15 +125,6 @@ def sweep_kwargs(args) -> dict:
 def errors_summary(df) -> list[str]:
     bad = df[df["status"] != "ok"]
     return [f"  {idx}: {row['status']}: {str(row['error'])[:160]}" for idx, row in bad.iterrows()]
-
-
-def pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 # ---- helpers added for aero_flow_sweeps.py (Figures 13-16); usable by the other scripts ----

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,6 +43,12 @@ from components.srpv import (
     laws,
     waveform,
 )
+
+HERE = Path(__file__).resolve().parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+
+from _plotting import pyplot as pyplot  # noqa: E402  (re-exported: tc.pyplot())
 
 PIPE_LENGTH, PIPE_DIAMETER, DARCY = 20.0, 0.1, 0.02
 P_MEAN, P_TARGET = 4e5, 2e5           # inlet mean pressure, regulated pressure [Pa]
@@ -204,16 +211,6 @@ def add_solver_args(ap: argparse.ArgumentParser) -> None:
 def cells_of(args: argparse.Namespace) -> int:
     """``--cells``, else 5 for ``--quick``, else :data:`N_CELLS`."""
     return args.cells if args.cells is not None else (5 if args.quick else N_CELLS)
-
-
-def pyplot():
-    """``matplotlib.pyplot`` on the non-interactive Agg backend."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def save_figure(fig, path: Path) -> Path:

@@ -76,7 +76,6 @@ from acausal import Model, Parameter, StructuralParameter, Variable, connect, de
 from acausal.connectors import RealInput, RealOutput  # noqa: E402
 from acausal.core import time as t_sym  # noqa: E402
 from acausal.library import signals  # noqa: E402
-from acausal.math import abs as ac_abs  # noqa: E402
 from acausal.math import max as ac_max  # noqa: E402
 from acausal.math import min as ac_min  # noqa: E402
 from acausal.math import pi  # noqa: E402
@@ -90,7 +89,7 @@ from components.srpv import (  # noqa: E402
 )
 from components.srpv.actuator import _A_L, _A_ROD, _L_ROD, _R_LEVER, stroke_limits  # noqa: E402
 from components.srpv.medium import Air  # noqa: E402
-from components.srpv.valve import TORQUE_COEFFICIENT  # noqa: E402
+from components.srpv.valve import piston_aero_force  # noqa: E402
 
 # --------------------------------------------------------------------------------------------
 # parameters
@@ -434,8 +433,8 @@ class FrictionEstimator(Model):
         s = self.s.u
         alpha_deg = 45.0 - laws.mechanism_phi(s, self.r, self.L) * (180.0 / pi)
         yield self.ratio == laws.transmission_ratio(s, self.r, self.L)
-        yield self.F_joint == (TORQUE_COEFFICIENT(alpha_deg) * ac_abs(self.p_a.u - self.p_b.u)
-                               * self.D**3 * self.ratio)
+        yield self.F_joint == piston_aero_force(alpha_deg, self.p_a.u - self.p_b.u, self.D,
+                                                self.ratio)
         f_es = self.k_es * (ac_max(self.s_min - s, 0.0) ** 2 - ac_max(s - self.s_max, 0.0) ** 2)
         f_press = (self.p_l.u * self.A_l - self.p_u.u * (self.A_l - self.A_rod)
                    - self.p_amb * self.A_rod)
@@ -711,10 +710,9 @@ def write_csv(path: Path, runs: dict[str, Any]) -> Path:
 def write_plots(out: Path, scaled: Any, reduced: Any, t_lin: np.ndarray, lin_steps: dict,
                 step: Any, runs: dict, st: Settings, p0: float, s0: float) -> list[Path]:
     """The PNG figures of the workflow."""
-    import matplotlib
+    from _plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     files = []
     w = np.logspace(-2, 2, 400)

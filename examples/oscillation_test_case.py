@@ -268,10 +268,9 @@ def _stat_summary(st) -> dict:
 
 def write_plots(res, out: Path, t0: float = 0.0) -> list[Path]:
     """PNG plots: pressures, piston positions and velocities, valve angles, friction."""
-    import matplotlib
+    from _plotting import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     t = res.time
     files = []

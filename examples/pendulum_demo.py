@@ -7,12 +7,19 @@ Run: ``python examples/pendulum_demo.py --out out/demo``.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import numpy as np
 
 import acausal as ac
 from acausal.library.examples import RLC, Pendulum
+
+HERE = Path(__file__).resolve().parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+
+from _plotting import pyplot  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -22,9 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    import matplotlib
-
-    matplotlib.use("Agg")
+    pyplot()  # the Agg backend for res.plot
     for cls, stop, names in ((Pendulum, 10.0, ["x", "y"]), (RLC, 20.0, ["c.v", "l.i"])):
         model = ac.compile(cls)
         print(model.statistics)

@@ -72,7 +72,7 @@ from .piston import Piston
 from .reducers import PressureReducers
 from .sensing import SensingLine
 from .thermal import FixedTemperature, ThermalConductor, ThermalMass
-from .valve import TORQUE_COEFFICIENT, Valve
+from .valve import Valve, piston_aero_force
 
 __all__ = [
     "AngleOffset", "Mechanism", "Actuator", "PneumaticActuator", "ElectroPneumaticActuator",
@@ -121,7 +121,7 @@ def design_set_pressure(p_target: float, alpha_deg: float, dp: float, *, D: floa
     """
     s = piston_position(alpha_deg, r, L)
     ratio = float(laws.transmission_ratio(s, r, L))
-    f_aero = float(TORQUE_COEFFICIENT(alpha_deg)) * dp * D**3 * ratio
+    f_aero = float(piston_aero_force(alpha_deg, dp, D, ratio))
     return (p_target * A_l - p_amb * A_rod + f_aero) / (A_l - A_rod)
 
 

@@ -9,6 +9,7 @@ characteristic data), §2.2 (valve–pipe coupling) and §3 (tables). The flow l
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 
@@ -21,7 +22,8 @@ from . import laws
 from .connectors import GasPort
 from .medium import Air
 
-__all__ = ["Valve", "FLOW_CHARACTERISTIC", "TORQUE_COEFFICIENT", "shape_deviation"]
+__all__ = ["Valve", "FLOW_CHARACTERISTIC", "TORQUE_COEFFICIENT", "shape_deviation",
+           "piston_aero_force"]
 
 #: S-shaped area factor f(α) of the butterfly valve, α in degrees from closed
 #: (srpv-physics.md §3, monotone PCHIP).
@@ -47,6 +49,36 @@ def shape_deviation(alpha_deg: Expr | np.ndarray, shape: Expr) -> Expr | np.ndar
     """
     arg = alpha_deg * (3.0 * pi / 90.0)
     return 1.0 + shape * (np.sin(arg) if isinstance(arg, np.ndarray) else sin(arg))
+
+
+def piston_aero_force(alpha_deg: Any, dp: Any, D: Any, ratio: Any) -> Any:  # noqa: N803
+    """Aerodynamic force at the piston, ``K(α)·|Δp|·D³·dφ/ds`` (srpv-physics.md §2.5).
+
+    The closing torque of the disc (the paper's Eq. 2 with the reference table
+    :data:`TORQUE_COEFFICIENT`, no scale or shape deviation) carried through the linkage by
+    virtual work. One formula for the set-pressure design
+    (:func:`~components.srpv.actuator.design_set_pressure`) and for model-based estimators
+    that rebuild the piston force balance from measured signals.
+
+    Parameters
+    ----------
+    alpha_deg : float or casadi.SX
+        Disc angle from closed [deg].
+    dp : float or casadi.SX
+        Pressure difference across the valve [Pa]; the torque closes the valve for both flow
+        directions, so only ``|dp|`` counts.
+    D : float or casadi.SX
+        Nominal diameter [m].
+    ratio : float or casadi.SX
+        Transmission ratio ``dφ/ds`` [rad/m] at the piston position of ``alpha_deg``
+        (:func:`~components.srpv.laws.transmission_ratio`).
+
+    Returns
+    -------
+    float or casadi.SX
+        Force on the piston [N], positive in the closing direction.
+    """
+    return TORQUE_COEFFICIENT(alpha_deg) * abs(dp) * D**3 * ratio
 
 
 class Valve(Model):
