@@ -25,17 +25,30 @@ class UnknownNameError(ModelDefinitionError, AttributeError):
 
     Also an :class:`AttributeError`, so that ``hasattr`` and ``getattr(..., default)`` keep
     working on components.
+
+    Attributes
+    ----------
+    name : str
+        The unknown name as the user wrote it (``"cc"`` in the modification ``k.cc``).
+    path : str
+        The dotted path the error is about: the full path of the unknown name in a model
+        modification (``"k.cc"``), the modified variable when one of its attributes is
+        unknown (``"m.s"``), or the model's name for names passed to the solvers.
+    suggestions : list[str]
+        Close matches among the known names (at most three), also quoted in the message.
     """
 
     def __init__(self, message: str, *, path: str = "", name: str = "",
                  candidates: list[str] | None = None) -> None:
+        unique = list(dict.fromkeys(candidates or []))
+        suggestions = get_close_matches(name, unique, n=3, cutoff=0.6) if name else []
+        if suggestions:
+            message += f" (did you mean {', '.join(repr(s) for s in suggestions)}?)"
+        super().__init__(message)
+        # after super().__init__: AttributeError.__init__ resets `name` to None
         self.path = path
         self.name = name
-        unique = list(dict.fromkeys(candidates or []))
-        self.suggestions = (get_close_matches(name, unique, n=3, cutoff=0.6) if name else [])
-        if self.suggestions:
-            message += f" (did you mean {', '.join(repr(s) for s in self.suggestions)}?)"
-        super().__init__(message)
+        self.suggestions = suggestions
 
 
 class ConnectError(ModelDefinitionError):

@@ -11,7 +11,7 @@ import pytest
 import acausal as ac
 from acausal.connectors import RealInput, TranslationalFlange
 from acausal.core import Model, connect
-from acausal.errors import OptionError, UnknownNameError
+from acausal.errors import UnknownNameError
 from acausal.library.examples import RLC, MassSpringDamper
 from acausal.library.translational import Mass
 from acausal.solvers import linearize as solvers_linearize
@@ -69,12 +69,26 @@ def test_linearize_defaults_are_the_top_level_inputs_and_the_states():
 
 def test_linearize_without_inputs_defaults_to_the_states_not_an_empty_system():
     m = ac.compile(MassSpringDamper)
-    # outputs default to the states; with no input python-control's representation is
-    # refused by the solvers (the old wrapper silently returned a system with no outputs)
-    with pytest.raises(OptionError, match="no inputs"):
-        ac.linearize(m)
-    with pytest.raises(OptionError, match="no inputs"):
-        solvers_linearize(m.problem)
+    # no top-level inputs: the autonomous system x' = A x, y = x (B and D have no columns)
+    for sys in (ac.linearize(m), solvers_linearize(m.problem)):
+        assert isinstance(sys, control.StateSpace)
+        assert sys.state_labels == ["m.s", "m.v"] and sys.output_labels == ["m_s", "m_v"]
+        assert sys.ninputs == 0 and sys.B.shape == (2, 0) and sys.D.shape == (2, 0)
+        np.testing.assert_allclose(_sorted_eigs(sys.A),
+                                   sorted(np.roots([M, D, C]), key=lambda z: (z.real, z.imag)),
+                                   atol=1e-8)
+        np.testing.assert_allclose(sys.C, np.eye(2), atol=1e-12)
+    # python-control works on it: poles, and the free response from s = 1 is
+    # s(t) = e^{-a t} (cos(wd t) + a / wd sin(wd t)), a = D / (2 M), wd = sqrt(C/M - a^2)
+    np.testing.assert_allclose(sorted(sys.poles(), key=lambda z: (z.real, z.imag)),
+                               _sorted_eigs(A_MSD), atol=1e-8)
+    T = np.linspace(0.0, 5.0, 51)
+    resp = control.initial_response(sys, T=T, X0=[1.0, 0.0])
+    a = D / (2 * M)
+    wd = np.sqrt(C / M - a**2)
+    np.testing.assert_allclose(resp.outputs[0], np.exp(-a * T) * (np.cos(wd * T)
+                                                                  + a / wd * np.sin(wd * T)),
+                               atol=1e-6)
     sys = ac.linearize(m, outputs=[])
     assert sys.state_labels == ["m.s", "m.v"] and sys.ninputs == 0 and sys.noutputs == 0
     np.testing.assert_allclose(_sorted_eigs(sys.A), _sorted_eigs(A_MSD), atol=1e-8)
@@ -142,3 +156,19 @@ def test_unknown_attribute_in_a_modification_names_the_variable(make, path, attr
                              f"exist (did you mean {suggestion!r}?)")
     assert ei.value.path == path
     assert ei.value.__cause__ is None and ei.value.__suppress_context__
+
+
+def test_unknown_name_errors_carry_the_name_and_the_path():
+    # `name` used to be None: AttributeError.__init__ reset it after it was set
+    with pytest.raises(UnknownNameError) as parameter:
+        ac.compile(MassSpringDamper, {"k.cc": 1.0})
+    err = parameter.value
+    assert (err.name, err.path, err.suggestions) == ("cc", "k.cc", ["c"])
+    assert isinstance(err, AttributeError) and err.args[0].startswith("modification 'k.cc'")
+    with pytest.raises(UnknownNameError) as attribute:  # re-raised naming the variable
+        ac.compile(MassSpringDamper, {"m.s.startt": 1.0})
+    assert (attribute.value.name, attribute.value.path) == ("startt", "m.s")
+    with pytest.raises(UnknownNameError) as output:  # names given to the solvers
+        ac.linearize(ac.compile(MassSpringDamper), outputs=["m.ss"])
+    assert (output.value.name, output.value.path) == ("m.ss", "MassSpringDamper")
+    assert output.value.suggestions == ["m.s"]

@@ -108,8 +108,11 @@ def test_top_level_sweep_and_linearize_accept_a_compiled_model():
     m = ac.compile(Osc)
     ss = ac.linearize(m, inputs=["u.u"], outputs=["x"])
     assert np.allclose(ss.A, [[0, 1], [-4.0, -0.4]]) and np.allclose(ss.B, [[0], [1]])
-    with pytest.raises(ac.errors.OptionError, match="input"):
-        ac.linearize(m, inputs=[], outputs=["x"])
+    # no inputs: the autonomous system, poles those of s^2 + 0.4 s + 4
+    free = ac.linearize(m, inputs=[], outputs=["x"])
+    assert free.B.shape == (2, 0) and free.D.shape == (1, 0) and np.allclose(free.C, [[1, 0]])
+    assert np.allclose(sorted(np.linalg.eigvals(free.A), key=np.imag),
+                       sorted(np.roots([1.0, 0.4, 4.0]), key=np.imag), atol=1e-10)
     df = ac.sweep(m, {"u.u": [0.0, 1.0]}, _final_position, stop_time=1.0, executor="serial",
                   progress=False)
     assert len(df) == 2 and df["error"].isna().all()

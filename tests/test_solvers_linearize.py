@@ -50,6 +50,31 @@ def test_algebraic_variables_are_eliminated_by_the_implicit_function_theorem():
         np.testing.assert_allclose(a, b, atol=1e-14)
 
 
+def test_no_inputs_give_the_autonomous_system():
+    # with the algebraic current eliminated: C.v' = -C.v / (R C), C.i = (V - C.v) / R
+    R, C = 2.0, 0.5
+    sys = linearize(ex.rc_circuit(algebraic_current=True, R=R, C=C), inputs=[],
+                    outputs=["C.i", "C.v"])
+    assert sys.ninputs == 0 and sys.B.shape == (1, 0) and sys.D.shape == (2, 0)
+    np.testing.assert_allclose(sys.A, [[-1 / (R * C)]], atol=1e-14)
+    np.testing.assert_allclose(sys.C, [[-1 / R], [1]], atol=1e-14)
+    assert sys.output_labels == ["C_i", "C_v"]
+    # one state: built around python-control 0.10.2's (1, 0) bug, and still usable there
+    np.testing.assert_allclose(sys.poles(), [-1 / (R * C)], atol=1e-14)
+    T = np.linspace(0.0, 1.0, 11)
+    resp = control.initial_response(sys, T=T, X0=[1.0])
+    np.testing.assert_allclose(resp.outputs[1], np.exp(-T / (R * C)), rtol=1e-6)
+    np.testing.assert_allclose(resp.outputs[0], -np.exp(-T / (R * C)) / R, rtol=1e-6)
+    # a linear model: the free response of its linearization is the simulation (F = 0)
+    P = ex.mass_spring_damper(s0=1.0, v0=0.5)
+    free = linearize(P, inputs=[], outputs=["mass.s", "spring.f"])
+    assert free.B.shape == (2, 0) and free.D.shape == (2, 0)
+    res = simulate(P, 4.0, "idas", rtol=1e-10, atol=1e-12)
+    resp = control.initial_response(free, T=res.time, X0=[1.0, 0.5])
+    np.testing.assert_allclose(resp.outputs[0], res["mass.s"], atol=1e-6)
+    np.testing.assert_allclose(resp.outputs[1], res["spring.f"], atol=1e-5)
+
+
 def test_the_operating_point_takes_effect_on_a_nonlinear_model():
     g, L = 9.81, 1.0
     P = ex.pendulum(g=g, L=L)

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
-from acausal.errors import OptionError, SolverError
+from acausal.errors import SolverError
 from acausal.solvers.counters import BUILD_COUNTS
 from acausal.solvers.functions import get_functions
 from acausal.solvers.initialization import initialize
@@ -175,7 +175,10 @@ def linearize(problem: DAEProblem, at: Result | Mapping[str, float] | None = Non
         parameters, optionally ``"time"``, and guesses of algebraic variables, which are
         then solved from ``alg = 0``. None: the initialization point at ``t`` (default 0).
     inputs : list of str, optional
-        Parameters that act as inputs (default: ``problem.inputs``).
+        Parameters that act as inputs (default: ``problem.inputs``). May be empty: a model
+        without inputs gives its autonomous system (``B`` and ``D`` with no columns). With
+        one state or one output such a system is analysable (poles, responses), but
+        python-control 0.10.2 cannot copy or transform it (its issue #1176).
     outputs : list of str, optional
         Model variables to output (default: the states).
     params : dict, optional
@@ -232,15 +235,35 @@ def linearize(problem: DAEProblem, at: Result | Mapping[str, float] | None = Non
         if not np.all(np.isfinite(m)):
             raise SolverError(f"linearize: the {label} matrix of {P.name} is not finite at the"
                               " operating point", time=t_op, solver="linearize")
-    # CasADi gives (0, 0) for empty Jacobians; python-control needs the exact shapes
+    # CasADi gives (0, 0) for empty Jacobians; python-control needs the exact shapes.
+    # No inputs is allowed: the result is the autonomous system (B, D without columns).
     n_x, n_u, n_y = P.n_x, len(inputs), len(outputs)
-    if n_u == 0 and n_y > 0:
-        raise OptionError(f"linearize({P.name}): python-control cannot represent a system "
-                          "with outputs but no inputs; name at least one input (a top-level "
-                          f"RealInput: {', '.join(P.inputs) or 'none in this model'})")
     A, B = A.reshape(n_x, n_x), B.reshape(n_x, n_u)
     C, D = C.reshape(n_y, n_x), D.reshape(n_y, n_u)
-    return control.ss(A, B, C, D, states=list(P.x_names),
-                      inputs=_signal_names(inputs, "input"),
-                      outputs=_signal_names(outputs, "output"),
-                      name=signal_name(name or P.name))
+    labels = dict(states=list(P.x_names), outputs=_signal_names(outputs, "output"),
+                  name=signal_name(name or P.name))
+    try:
+        return control.ss(A, B, C, D, inputs=_signal_names(inputs, "input"), **labels)
+    except control.ControlDimension:
+        if n_u:
+            raise
+        return _autonomous_ss(A, B, C, D, labels)
+
+
+def _autonomous_ss(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
+                   labels: dict[str, Any]) -> control.StateSpace:
+    """``control.ss`` of a system without inputs whose B or D has exactly one row.
+
+    python-control 0.10.2 reads a (1, 0) matrix as (0, 0) and then rejects its shape
+    (python-control issue #1176), so one state or one output without inputs cannot be
+    built directly. Build it with one placeholder input, then drop that input through
+    the public ``set_inputs`` and the public B and D attributes.
+    """
+    import control
+
+    n_x, n_y = B.shape[0], D.shape[0]
+    sys = control.ss(A, np.zeros((n_x, 1)), C, np.zeros((n_y, 1)), inputs=["placeholder"],
+                     **labels)
+    sys.set_inputs([])
+    sys.B, sys.D = B, D
+    return sys
