@@ -19,22 +19,24 @@ Run::
 It compiles once, prints the statistics of the whole system, of each valve body and of each
 actuator, simulates (default 60 s, IDAS, rtol 1e-5, atol 1e-6, output every 10 ms), and
 reports the final frequency and amplitude of valve1's outlet pressure (the paper's metric:
-peak-to-peak amplitude and mean over the last 30 s; period from the upward zero crossings of
-the mean-removed signal over the established cycle, after 15 s, because with a period of
-about 11 s the last 30 s hold fewer than three periods), the same metric at 25 s, the mean
-outlet pressures, and how long each piston sticks at its outermost deflections. It writes
+peak-to-peak amplitude, mean and period over the last 30 s; the periods are the intervals
+between like zero crossings, upward and downward, of the mean-removed signal), the same
+metric at 25 s, the mean outlet pressures, and how long each piston sticks at its outermost
+deflections in each period. It writes
 ``oscillation.csv``, ``metrics.json`` and the PNG plots ``pressures.png``, ``pistons.png``,
 ``valve_angles.png`` and ``friction.png`` into ``--out`` (default ``out/oscillation``).
 
 ``--quick`` uses 5 cells per pipe instead of 10 (same 60 s; the reference found the same
-cycle with 5, 10 and 20 cells within ±2 %, here the period differs by 0.4 %). The whole
-script then takes about 10-15 s; the full form about 15-20 s.
+cycle with 5, 10 and 20 cells within ±2 %, here the period agrees to 0.1 %). The whole
+script then takes about 10-15 s; the full form about 15-25 s.
 
 Result with the reference parameters (10 cells, IDAS): a stick-slip limit cycle of both
-valves with period ≈ 11.2 s, valve1 outlet 1.83-2.18 bar (peak-to-peak 0.34 bar, mean
-2.005 bar), valve1 disc 15.2-18.3°, valve2 disc 17.4-20.0°, friction swinging ±39 N, both
-pistons stuck for about 40 % of each period at each extreme (srpv-physics.md §4: period ≈
-8.8 s, 1.82-2.18 bar, 14.9-18.9° and 17.4-20.3°).
+valves with period 8.98 s (five periods over the last 30 s within 3.7 %), valve1 outlet
+1.81-2.18 bar (peak-to-peak 0.36 bar, mean 2.019 bar), valve2 mean 0.992 bar, valve1 disc
+14.7-18.7°, valve2 disc 17.3-20.0°, friction swinging ±39 N, both pistons stuck for 35-55 %
+of each period at each extreme (srpv-physics.md §4: period ≈ 8.8 s, 1.82-2.18 bar,
+14.9-18.9° and 17.4-20.3°). The reducers' pilot lag is 1 ms here (``TAU_PILOT``): the
+checked set had none, and the library's 20 ms lengthens the period to 11.2 s.
 
 Solvers: IDAS converges at rtol 1e-5/atol 1e-6 (identical cycle down to 1e-7/1e-10).
 Absolute tolerances are per unit of each state's ``nominal`` (pressures 1e5 Pa, bristle
@@ -84,6 +86,10 @@ ALPHA_OFFSET = 3.0                       # initial state: 3° more open than α*
 P_SET1 = design_set_pressure(P_TARGET1, ALPHA_DESIGN1, P_IN - P_TARGET1)  # 2.194e5 Pa
 P_SET2 = design_set_pressure(P_TARGET2, ALPHA_DESIGN2, P_TARGET1 - P_TARGET2)  # 1.116e5 Pa
 PIPE_LENGTH, PIPE_DIAMETER, DARCY = 20.0, 0.1, 0.02
+# pilot lag of the reducers (the tenth actuator state): 1 ms, the no-lag limit of the checked
+# set (srpv-physics.md §4 simulated without it). The library default of 20 ms [E] lengthens
+# the cycle to 11.2 s (period 9.12 s at 0.1 ms and 1 ms, 9.5 s at 5 ms).
+TAU_PILOT = 1e-3
 N_CELLS = 10
 
 VALVES = ("valve1", "valve2")
@@ -112,13 +118,15 @@ class OscillationTestCase(Model):
     P1 = Pipe(n=lambda m: m.n_cells, L=PIPE_LENGTH, D=PIPE_DIAMETER, f_D=DARCY, p_start=3e5)
     valve1 = SelfRegulatingValve(
         p_target=P_TARGET1, p_set=P_SET1, alpha_start=ALPHA_DESIGN1 + ALPHA_OFFSET,
-        p_lower_start=P_TARGET1, p_upper_start=P_SET1, body={"D": PIPE_DIAMETER})
+        p_lower_start=P_TARGET1, p_upper_start=P_SET1, body={"D": PIPE_DIAMETER},
+        actuator={"reducers": {"tau": TAU_PILOT}})
     P2 = Pipe(n=lambda m: m.n_cells, L=PIPE_LENGTH, D=PIPE_DIAMETER, f_D=DARCY, p_start=2e5)
     P3 = Pipe(n=lambda m: m.n_cells, L=PIPE_LENGTH, D=PIPE_DIAMETER, f_D=DARCY, p_start=2e5,
               port_a_type="face")
     valve2 = SelfRegulatingValve(
         p_target=P_TARGET2, p_set=P_SET2, alpha_start=ALPHA_DESIGN2 + ALPHA_OFFSET,
-        p_lower_start=P_TARGET2, p_upper_start=P_SET2, body={"D": PIPE_DIAMETER})
+        p_lower_start=P_TARGET2, p_upper_start=P_SET2, body={"D": PIPE_DIAMETER},
+        actuator={"reducers": {"tau": TAU_PILOT}})
     P4 = Pipe(n=lambda m: m.n_cells, L=PIPE_LENGTH, D=PIPE_DIAMETER, f_D=DARCY, p_start=1e5)
     outlet = QuadraticOutlet(p_nom=1e5, u_nom=10.0, D=PIPE_DIAMETER)
 
@@ -156,14 +164,27 @@ class CycleMetrics:
     period_spread: float = math.nan            # (max - min) / mean of `periods`
 
 
+def _crossings(t: np.ndarray, d: np.ndarray, rising: bool) -> np.ndarray:
+    """Times where ``d`` crosses zero upwards (or downwards), linearly interpolated;
+    crossings closer than a tenth of the median interval are merged (noise at the mean)."""
+    i = np.nonzero((d[:-1] < 0.0) & (d[1:] >= 0.0) if rising else
+                   (d[:-1] > 0.0) & (d[1:] <= 0.0))[0]
+    c = t[i] - d[i] * (t[i + 1] - t[i]) / (d[i + 1] - d[i])
+    if c.size > 2:
+        gaps = np.diff(c)
+        c = c[np.concatenate([[True], gaps > 0.1 * np.median(gaps)])]
+    return c
+
+
 def cycle_metrics(t: np.ndarray, y: np.ndarray, window: float,
                   period_window: float | None = None) -> CycleMetrics:
     """Peak-to-peak amplitude of ``y`` over the last ``window`` seconds, and its period.
 
-    The periods are the intervals between successive upward zero crossings of the
-    mean-removed signal (linearly interpolated; the mean of the amplitude window), taken
-    over the last ``period_window`` seconds (default: ``window``). Crossings closer than a
-    tenth of the median interval are merged (noise around the mean).
+    The periods are the intervals between successive upward and between successive
+    downward zero crossings of the mean-removed signal (each a whole period; the mean is
+    that of the amplitude window), taken over the last ``period_window`` seconds (default:
+    ``window``) and listed in the order they end. Using both kinds of crossing, a window of
+    3.3 periods always holds at least three measured periods, whatever the phase.
     """
     t, y = np.asarray(t, float), np.asarray(y, float)
     sel = t >= t[-1] - window
@@ -172,13 +193,11 @@ def cycle_metrics(t: np.ndarray, y: np.ndarray, window: float,
     ptp = float(np.ptp(ys))
     psel = t >= t[-1] - (window if period_window is None else period_window)
     tp, d = t[psel], y[psel] - mean
-    i = np.nonzero((d[:-1] < 0.0) & (d[1:] >= 0.0))[0]
-    up = tp[i] - d[i] * (tp[i + 1] - tp[i]) / (d[i + 1] - d[i])
-    if up.size > 2:
-        gaps = np.diff(up)
-        keep = np.concatenate([[True], gaps > 0.1 * np.median(gaps)])
-        up = up[keep]
-    periods = [float(p) for p in np.diff(up)]
+    ends = []
+    for rising in (True, False):
+        c = _crossings(tp, d, rising)
+        ends += [(float(b), float(b - a)) for a, b in zip(c[:-1], c[1:])]
+    periods = [p for _, p in sorted(ends)]
     m = CycleMetrics(window=(float(ts[0]), float(ts[-1])),
                      period_window=(float(tp[0]), float(tp[-1])), mean=mean, peak_to_peak=ptp,
                      relative_amplitude=ptp / abs(mean) if mean else math.nan, periods=periods)
@@ -405,8 +424,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--atol", type=float, default=1e-6)
     ap.add_argument("--window", type=float, default=30.0,
                     help="amplitude window at the end [s] (30)")
-    ap.add_argument("--settle", type=float, default=15.0,
-                    help="the cycle is judged (periods, sticking) after this time [s] (15)")
+    ap.add_argument("--settle", type=float, default=30.0,
+                    help="the cycle is judged (periods, sticking) after this time [s] (30)")
     args = ap.parse_args(argv)
     stop = args.stop_time
     cells = args.cells if args.cells is not None else (5 if args.quick else N_CELLS)

@@ -222,6 +222,15 @@ def test_oscillation_case_quick_shows_a_limit_cycle(tmp_path, capsys):
     # a limit cycle: valve1's outlet pressure swings by more than 5 % of its mean
     assert v1["peak_to_peak"] > 0.05 * v1["mean"]
     assert math.isfinite(v1["period"]) and 2.0 < v1["period"] < 15.0
+    # the must-hold of issue 7 on the last 30 s (5 cells give the 10-cell cycle to 0.1 %):
+    # at least three periods agreeing within 5 %, near the reference check's 8.8 s
+    periods = np.asarray(v1["periods"])
+    assert v1["period_window"] == [30.0, 60.0] and periods.size >= 3
+    assert (periods.max() - periods.min()) / periods.mean() < 0.05
+    assert 8.0 < periods.mean() < 10.0
+    for valve in ("valve1", "valve2"):
+        per = rep[valve]["stuck_per_period"]
+        assert len(per) >= 3 and all(top > 0.05 and bottom > 0.05 for top, bottom in per), per
     # stick-slip: both pistons rest at their outermost deflections for part of the time
     for valve in ("valve1", "valve2"):
         stick = rep[valve]["sticking"]
@@ -243,15 +252,16 @@ def test_oscillation_case_60s_limit_cycle(tmp_path):
     """The must-hold checks of issue 7 on the 60-s run (10 cells per pipe)."""
     assert otc.main(["--out", str(tmp_path)]) == 0
     rep = _check_case_output(tmp_path)["analysis"]
-    assert rep["window"] == 30.0 and rep["settle"] == 15.0
+    assert rep["window"] == 30.0 and rep["settle"] == 30.0
     v1, v2 = rep["valve1"]["outlet"], rep["valve2"]["outlet"]
     assert v1["window"] == [30.0, 60.0]
     assert v1["peak_to_peak"] > 0.05 * v1["mean"]
     assert abs(v1["mean"] / 2e5 - 1.0) < 0.15
     assert abs(v2["mean"] / 1e5 - 1.0) < 0.15
-    # at least three periods, agreeing within 5 % (zero crossings after 15 s: the period
-    # is about 11 s, so the last 30 s alone hold fewer than three)
+    # at least three periods over the last 30 s, agreeing within 5 % (reference ≈ 8.8 s)
+    assert v1["period_window"] == [30.0, 60.0]
     periods = np.asarray(v1["periods"])
+    assert 8.0 < periods.mean() < 10.0
     assert periods.size >= 3
     assert (periods.max() - periods.min()) / periods.mean() < 0.05
     # the pistons stick at their outermost deflections for a visible part of each period
