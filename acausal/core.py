@@ -444,8 +444,9 @@ def _modifying(full: str) -> Iterator[None]:
     try:
         yield
     except UnknownNameError as exc:
-        raise UnknownNameError(f"modification of {full}: {exc}", path=full,
-                               name=exc.name) from None
+        err = UnknownNameError(f"modification of {full}: {exc}", path=full, name=exc.name)
+        err.suggestions = exc.suggestions  # already quoted in the inner message
+        raise err from None
 
 
 def _collect_declarations(cls: type) -> dict[str, Any]:

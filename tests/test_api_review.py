@@ -168,6 +168,7 @@ def test_unknown_name_errors_carry_the_name_and_the_path():
     with pytest.raises(UnknownNameError) as attribute:  # re-raised naming the variable
         ac.compile(MassSpringDamper, {"m.s.startt": 1.0})
     assert (attribute.value.name, attribute.value.path) == ("startt", "m.s")
+    assert attribute.value.suggestions == ["start"]  # kept through the re-raise
     with pytest.raises(UnknownNameError) as output:  # names given to the solvers
         ac.linearize(ac.compile(MassSpringDamper), outputs=["m.ss"])
     assert (output.value.name, output.value.path) == ("m.ss", "MassSpringDamper")
