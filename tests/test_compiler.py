@@ -346,6 +346,30 @@ def test_unbalanced_models_name_equations_and_variables():
     assert "sin(time)" in extra and "cos(time)" in extra
 
 
+class Index2(Model):
+    """x is prescribed, so der(x) = y needs the derivative of the constraint."""
+
+    x = Variable(start=0.0)
+    y = Variable()
+
+    def equations(self):
+        yield der(self.x) == self.y
+        yield self.x == ac.sin(ac.time)
+
+
+def test_state_selection_check_names_the_constraint():
+    assert ac.compile(Index2).statistics.states == 0
+    # without index reduction x is a state and the constraint has no unknown left
+    with pytest.raises(StructurallySingularError) as ei:
+        ac.compile(Index2, options=ac.CompileOptions(index_reduction=False))
+    e = ei.value
+    assert "with index reduction off" in str(e).splitlines()[0]
+    assert [(loc.name, loc.source.split(":")[0]) for loc in e.extra_equations] == [
+        ("x == sin(time)", "test_compiler.py")]
+    assert {v.name for v in e.underdetermined_variables} == {"y", "der(x)"}
+    assert (e.system, e.n_equations, e.n_unknowns) == ("model", 2, 2)
+
+
 def test_determinism():
     a = ac.compile(CapLoop)
     b = ac.compile(CapLoop)

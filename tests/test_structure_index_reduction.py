@@ -6,14 +6,16 @@ import pytest
 
 from acausal.compiler.index_reduction import (
     PantelidesResult,
+    SingularContext,
     StateSelection,
     _pantelides_core,
     dummy_derivatives,
     pantelides,
+    require_regular,
 )
 from acausal.compiler.matching import UNMATCHED, maximum_matching
 from acausal.compiler.structure import Structure
-from acausal.errors import IndexReductionError, StructurallySingularError
+from acausal.errors import IndexReductionError, Located, StructurallySingularError
 
 
 def build(eqs: dict[str, list[str]], ders: dict[str, str], extra_vars: list[str] = (),
@@ -274,6 +276,70 @@ def test_more_equations_than_unknowns_names_the_constraint():
     assert [x.name for x in exc.value.extra_equations] == ["con"]
     assert exc.value.n_equations == 2 and exc.value.n_unknowns == 1
     assert "more equations" in str(exc.value)
+
+
+def test_pantelides_error_lists_each_part_by_name():
+    s = build(eqs={"ode": ["der(x)", "x"], "con": ["x"], "alias": ["y", "z"]},
+              ders={"x": "der(x)"})
+    with pytest.raises(StructurallySingularError) as exc:
+        pantelides(s)
+    lines = str(exc.value).splitlines()
+    assert "even after differentiation" in lines[0] and "missing" not in lines[0]
+    over = next(i for i, x in enumerate(lines) if x.startswith("Over-determined"))
+    under = next(i for i, x in enumerate(lines) if x.startswith("Under-determined"))
+    assert lines[over + 1:over + 3] == ["    ode", "    con"]
+    assert lines[over + 3] == "  ...for the variables: der(x)"  # a chain by its highest member
+    assert lines[under + 1:] == ["    y", "    z"]
+    assert "<top>" not in str(exc.value)  # index-level names have no component to show
+
+
+def test_surplus_equations_report_no_underdetermined_part():
+    # 3 equations for der(x) and y: e2, e3 are the surplus. y and der(x) look unmatched before
+    # differentiation, but der(e2) would determine them, so they are not reported.
+    s = build(eqs={"e1": ["der(x)", "y"], "e2": ["x"], "e3": ["x"]}, ders={"x": "der(x)"})
+    with pytest.raises(StructurallySingularError) as exc:
+        pantelides(s)
+    assert [x.name for x in exc.value.extra_equations] == ["e2", "e3"]
+    assert exc.value.underdetermined_variables == []
+    assert "Under-determined" not in str(exc.value)
+
+
+def _context(**wording) -> SingularContext:
+    return SingularContext(lambda e: Located(f"eq{e}", "comp", "m.py:1"),
+                           lambda v: Located(f"v{v}", "comp", "m.py:2"), **wording)
+
+
+def test_require_regular_returns_the_matching_or_names_both_parts():
+    assert require_regular([[0, 1], [0]], 2, _context()) == ([1, 0], [1, 0])
+    # a surplus variable is fine unless every variable must be determined
+    assert require_regular([[0, 1]], 2, _context(), every_var=False) == ([0], [0, UNMATCHED])
+    with pytest.raises(StructurallySingularError) as exc:
+        require_regular([[0, 1]], 2, _context(system="initialization", stage=" at t0"))
+    err = exc.value
+    assert (err.system, err.n_equations, err.n_unknowns, err.extra_equations) == (
+        "initialization", 1, 2, [])
+    assert [v.name for v in err.underdetermined_variables] == ["v0", "v1"]
+    assert str(err).splitlines()[0] == ("The initialization is structurally singular at t0: "
+                                        "1 equations for 2 unknowns. There are 1 equation(s) "
+                                        "missing.")
+    # eq0 and eq1 fight over v0, v2 is free; v3 is not an unknown
+    hidden = Located("a == b", "inner", "m.py:3")
+    ctx = _context(counts=lambda n, m: f"{n} eqs / {m} unknowns",
+                   behind=lambda eqs: [hidden] if eqs == [0, 1] else [],
+                   unconnected=["p.n"], notes=lambda: ["note"])
+    with pytest.raises(StructurallySingularError) as exc:
+        require_regular([[0, 3], [0], [1, 2]], 4, ctx, var_allowed=[True, True, True, False])
+    err = exc.value
+    assert [e.name for e in err.extra_equations] == ["eq0", "eq1", "a == b"]
+    assert [v.name for v in err.underdetermined_variables] == ["v1", "v2"]
+    assert (err.n_equations, err.n_unknowns, err.unconnected) == (3, 3, ["p.n"])
+    text = str(err)
+    assert text.startswith("The model is structurally singular: 3 eqs / 3 unknowns.\n")
+    for part in ("    eq0 in comp [m.py:1]", "  ...for the variables: v0",
+                 "    a == b in inner [m.py:3]", "    v2 in comp [m.py:2]",
+                 "Unconnected connectors (their flows were set to zero): p.n"):
+        assert part in text
+    assert text.endswith("\nnote")
 
 
 def test_empty_equation_is_singular():

@@ -10,15 +10,17 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from ..errors import Located, StructurallySingularError
+from ..errors import Located
 from .alias import AliasResult
 from .flatten import FlatEquation, FlatSystem, FlatVariable, _short
+from .index_reduction import SingularContext, check_pantelides_regular
+from .index_reduction import _fmt as _fmt  # re-exported: linear_reduce formats with it
 from .linear import LinearInfo, analyse, depends, take
-from .matching import dulmage_mendelsohn, maximum_matching
 from .solve import INVERTIBLE, LINEAR_PARAMETER, LINEAR_VARIABLE, invert, linear_kinds
 from .structure import UNMATCHED, Structure
 
@@ -221,70 +223,42 @@ def _located_var(g: SymbolicGraph, v: int) -> Located:
     return Located(var.name, var.component, _short(var.source))
 
 
-def _fmt(items: list[Located], limit: int = 12) -> str:
-    s = "\n".join(f"    {i}" for i in items[:limit])
-    if len(items) > limit:
-        s += f"\n    ... and {len(items) - limit} more"
-    return s
+def singular_context(g: SymbolicGraph, flat: FlatSystem | None = None, **wording: Any
+                     ) -> SingularContext:
+    """The context of a structural error on ``g``: equations and variables with component
+    and source line, the equations alias elimination hid in an over-determined part and,
+    with ``flat``, the unconnected connectors and the locally unbalanced components (their
+    likeliest causes). ``wording`` sets ``system``, ``stage`` or ``counts``."""
+    def behind(eqs: list[int]) -> list[Located]:
+        return [Located(f"{o.lhs} == {o.rhs}", o.component, _short(o.source))
+                for o in g.alias_sources(eqs)]
+
+    def unbalanced() -> list[str]:
+        bad = [b for b in flat.balance if not b["balanced"] and not b["exempt"]]
+        return [f"Component {b['component'] or '<top>'} (class {b['cls']}, "
+                f"{_short(b['source'])}) has {b['n_equations']} equations for "
+                f"{b['n_unknowns']} unknowns by Modelica's local balance rule."
+                for b in bad[:3]]
+
+    return SingularContext(lambda e: _located_eq(g, e), lambda v: _located_var(g, v),
+                           behind=behind,
+                           unconnected=list(flat.unconnected) if flat is not None else (),
+                           notes=unbalanced if flat is not None else None, **wording)
 
 
 def check_structure(g: SymbolicGraph, flat: FlatSystem, system: str = "model") -> None:
     """Raise :class:`StructurallySingularError` unless the system is structurally regular.
 
-    Each variable is identified with its derivatives (Pantelides' criterion), so a high-index
-    but regular system passes; the message names the over-determined equations and the
-    under-determined variables with their components and source lines.
+    Each variable is identified with its derivatives (Pantelides' criterion, and every chain
+    must be determined), so a high-index but regular system passes; the message names the
+    over-determined equations and the under-determined variables with their components and
+    source lines.
     """
-    s = g.structure
-    roots = s.roots()
-    chain_inc = [sorted({roots[v] for v in row}) for row in s.incidence]
-    allowed = [roots[v] == v for v in range(s.n_vars)]
-    n_chains = sum(allowed)
-    eq_match, var_match = maximum_matching(chain_inc, s.n_vars, var_allowed=allowed)
-    ok_eqs = all(m != UNMATCHED for m in eq_match)
-    ok_vars = all(var_match[v] != UNMATCHED for v in range(s.n_vars) if allowed[v])
-    if ok_eqs and ok_vars:
-        return
-    dm = dulmage_mendelsohn(chain_inc, s.n_vars, eq_match, var_match, var_allowed=allowed)
-    extra = [_located_eq(g, e) for e in dm.overdetermined_eqs]
-    hidden = [Located(f"{o.lhs} == {o.rhs}", o.component, _short(o.source))
-              for o in g.alias_sources(dm.overdetermined_eqs)]
-    under = [_located_var(g, v) for v in dm.underdetermined_vars]
-    n_eq = s.n_eqs
-    lines = [f"The {system} is structurally singular: {len(flat.equations)} equations for "
-             f"{sum(1 for v in flat.variables if v.kind != 'derivative')} unknowns (each "
-             f"variable counted together with its derivatives; {n_eq} equations for "
-             f"{n_chains} unknowns after alias elimination)."]
-    if n_eq > n_chains:
-        lines[0] += f" There are {n_eq - n_chains} equation(s) too many."
-    elif n_eq < n_chains:
-        lines[0] += f" There are {n_chains - n_eq} equation(s) missing."
-    if extra:
-        lines.append("Over-determined: these equations cannot all hold for their variables "
-                     "(one is redundant or conflicting; which one is a best guess):")
-        lines.append(_fmt(extra))
-        if dm.overdetermined_vars:
-            lines.append("  ...for the variables: " + ", ".join(
-                g.variables[v].name for v in dm.overdetermined_vars[:12]))
-        if hidden:
-            lines.append("  ...after alias elimination substituted these equations into them "
-                         "(the conflict may be among them):")
-            lines.append(_fmt(hidden))
-            extra = extra + hidden
-    if under:
-        lines.append("Under-determined: no equation determines these variables "
-                     "(best guess):")
-        lines.append(_fmt(under))
-    unconnected = [c for c in flat.unconnected]
-    if unconnected and under:
-        lines.append("Unconnected connectors (their flows were set to zero): " +
-                     ", ".join(unconnected[:12]))
-    bad = [b for b in flat.balance if not b["balanced"] and not b["exempt"]]
-    for b in bad[:3]:
-        lines.append(f"Component {b['component'] or '<top>'} (class {b['cls']}, "
-                     f"{_short(b['source'])}) has {b['n_equations']} equations for "
-                     f"{b['n_unknowns']} unknowns by Modelica's local balance rule.")
-    raise StructurallySingularError("\n".join(lines), system=system, n_equations=n_eq,
-                                    n_unknowns=n_chains, extra_equations=extra,
-                                    underdetermined_variables=under,
-                                    unconnected=list(flat.unconnected))
+    def counts(n_eq: int, n_chains: int) -> str:
+        n_unknowns = sum(1 for v in flat.variables if v.kind != "derivative")
+        return (f"{len(flat.equations)} equations for {n_unknowns} unknowns (each variable "
+                f"counted together with its derivatives; {n_eq} equations for {n_chains} "
+                f"unknowns after alias elimination)")
+
+    check_pantelides_regular(g.structure, every_chain=True,
+                             context=singular_context(g, flat, system=system, counts=counts))

@@ -18,18 +18,22 @@ from .blt import blt
 from .flatten import FlatSystem, flatten
 from .graph import (
     SymbolicGraph,
-    _fmt,
     _located_eq,
-    _located_var,
     build_graph,
     check_structure,
     differentiate_equation,
     ensure_symbols,
     parameter_zero_test,
+    singular_context,
 )
-from .index_reduction import PantelidesResult, StateSelection, dummy_derivatives, pantelides
+from .index_reduction import (
+    PantelidesResult,
+    StateSelection,
+    dummy_derivatives,
+    pantelides,
+    require_regular,
+)
 from .linear_reduce import reduce_linear
-from .matching import dulmage_mendelsohn, maximum_matching
 from .solve import LINEAR_VARIABLE
 from .structure import UNMATCHED, Structure, gc_paused
 from .tearing import TornBlock, tear
@@ -158,19 +162,12 @@ def analyse_structure(flat: FlatSystem, options: CompileOptions | None = None
     s = g.structure
     t0 = _time.perf_counter()
     unknown = sel.unknown_mask(s.n_vars)
-    eq_match, var_match = maximum_matching(s.incidence, s.n_vars, var_allowed=unknown)
-    if any(m == UNMATCHED for m in eq_match) or any(
-            var_match[v] == UNMATCHED for v in range(s.n_vars) if unknown[v]):
-        dm = dulmage_mendelsohn(s.incidence, s.n_vars, eq_match, var_match,
-                                var_allowed=unknown)
-        extra = [_located_eq(g, e) for e in dm.overdetermined_eqs]
-        under = [_located_var(g, v) for v in dm.underdetermined_vars]
-        raise StructurallySingularError(
-            "After index reduction the system is structurally singular (the state selection "
-            "left no regular assignment).\nOver-determined:\n" + _fmt(extra) +
-            "\nUnder-determined:\n" + _fmt(under), system="model",
-            n_equations=s.n_eqs, n_unknowns=sum(unknown), extra_equations=extra,
-            underdetermined_variables=under)
+    stage = (" after index reduction (the state selection left no regular assignment)"
+             if opts.index_reduction else
+             " with index reduction off (every variable with a derivative is a state; a "
+             "higher-index model needs index_reduction=True)")
+    eq_match, _ = require_regular(s.incidence, s.n_vars, singular_context(g, flat, stage=stage),
+                                  var_allowed=unknown)
     blocks = blt(s.incidence, eq_match, list(range(s.n_eqs)), unknown)
     timings["blt"] = _time.perf_counter() - t0
 
