@@ -21,11 +21,8 @@ from acausal.errors import ParameterError
 from components.srpv import GasReservoir, PrescribedAngle, Valve
 from components.srpv.valve import FLOW_CHARACTERISTIC, TORQUE_COEFFICIENT, shape_deviation
 
-
-@pytest.fixture(autouse=True)
-def _no_resource_warnings(recwarn):
-    # multiprocessing's resource tracker may warn about semaphores at pool shutdown
-    yield
+# the sweeps start and stop process pools (the fixture is in conftest.py)
+pytestmark = pytest.mark.usefixtures("_no_resource_warnings")
 
 
 # ---------------------------------------------------------------------------------------------

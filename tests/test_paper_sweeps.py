@@ -11,11 +11,8 @@ import math
 import pytest
 from example_scripts import load
 
-
-@pytest.fixture(autouse=True)
-def _no_resource_warnings(recwarn):
-    # multiprocessing's resource tracker may warn about semaphores at pool shutdown
-    yield
+# the sweeps start and stop process pools (the fixture is in conftest.py)
+pytestmark = pytest.mark.usefixtures("_no_resource_warnings")
 
 
 def test_friction_volume_sweep_quick(tmp_path, capsys):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import signal
@@ -421,6 +420,9 @@ def test_progress_bar_runs_without_warnings(capsys):
 
 
 # ---------------------------------------------------------------------- Ctrl-C
+# Ctrl-C is pressed through the progress hook (the ``ctrl_c`` fixture of conftest.py) once a
+# set part of the run is finished, not after a wall-clock time, which on a loaded machine
+# can come before the first chunk is done.
 def _fast_oscillator(w: float) -> DAEProblem:
     t, s, v = ca.SX.sym("time"), ca.SX.sym("s"), ca.SX.sym("v")
     return DAEProblem(t=t, x=ca.vertcat(s, v), z=E, p=E, ode=ca.vertcat(v, -w**2 * s), alg=E,
@@ -428,23 +430,47 @@ def _fast_oscillator(w: float) -> DAEProblem:
                       x_start=[1.0, 0.0], z_start=[], outputs={}, name="fast")
 
 
-def _interrupt_after(seconds: float) -> threading.Timer:
-    timer = threading.Timer(seconds, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    return timer
+def _simulate_until_ctrl_c(P: DAEProblem, horizon: float, solver: str) -> Result:
+    """A run far longer than the test (about a minute uninterrupted); max_wall_time makes
+    an ignored Ctrl-C fail the test instead of stalling it."""
+    handler, stderr = signal.getsignal(signal.SIGINT), sys.stderr
+    res = simulate(P, horizon, solver, rtol=1e-8, atol=1e-10, chunk_wall_time=0.1,
+                   max_wall_time=120.0, progress=True)
+    # the interrupt went no further: handler and stderr are restored
+    assert signal.getsignal(signal.SIGINT) is handler and sys.stderr is stderr
+    assert res.interrupted and res.status == "interrupted", res
+    assert "Ctrl-C" in res.message
+    assert res.time[-1] < horizon
+    np.testing.assert_allclose(res["s"], np.cos(20.0 * res.time), atol=1e-3)
+    return res
 
 
 @pytest.mark.parametrize("solver, horizon", [("cvodes", 2000.0), ("RK45", 400.0)])
-def test_ctrl_c_returns_the_finished_part(solver, horizon):
+def test_ctrl_c_returns_the_finished_part(solver, horizon, ctrl_c):
+    dt = horizon / 499  # 500 output points
     P = _fast_oscillator(20.0)
-    timer = _interrupt_after(1.0)
-    t0 = time.perf_counter()
-    try:
-        res = simulate(P, horizon, solver, rtol=1e-8, atol=1e-10, chunk_wall_time=0.1)
-    finally:
-        timer.cancel()
-    assert time.perf_counter() - t0 < 8.0
-    assert res.interrupted and res.status == "interrupted", res
-    assert 1 < len(res.time) < 500, res
-    assert res.time[-1] < horizon
-    np.testing.assert_allclose(res["s"], np.cos(20.0 * res.time), atol=1e-3)
+    bars = ctrl_c(after=3 * dt)  # SIGINT once three output intervals are done
+    res = _simulate_until_ctrl_c(P, horizon, solver)
+    (bar,) = bars
+    assert bar.closed and not bar.late  # the run stopped at the Ctrl-C
+    # Every output point reached before Ctrl-C is kept, and none after it: CVODES stops
+    # at the end of its chunk, RK45 after the step in which the SIGINT came.
+    assert len(res.time) >= 4
+    assert res.time[-1] <= bar.pressed_at * (1 + 1e-12) and bar.pressed_at < res.time[-1] + dt
+    if solver == "cvodes":
+        assert res.time[-1] == pytest.approx(bar.pressed_at, rel=1e-12)
+        assert res.stats["n_chunks"] >= 1
+    assert simulate(P, 1.0, solver).status == "success"  # nothing left behind
+
+
+@pytest.mark.parametrize("solver", ["idas", "cvodes"])
+def test_ctrl_c_inside_an_integrator_call_keeps_the_finished_chunks(solver, ctrl_c):
+    # The SIGINT comes 20 ms after the first chunk, normally inside the next integrator
+    # call (where CasADi reports it as a failed right-hand side); on a loaded machine it may
+    # come later or between chunks, which changes nothing below.
+    bars = ctrl_c(after=0.0, delay=0.02)
+    res = _simulate_until_ctrl_c(_fast_oscillator(20.0), 2000.0, solver)
+    (bar,) = bars
+    assert bar.pressed_at > 0.0 and bar.closed
+    assert res.time[-1] >= bar.pressed_at * (1 - 1e-12)  # the first chunk is kept
+    assert res.stats["n_chunks"] >= 1

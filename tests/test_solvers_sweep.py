@@ -3,6 +3,7 @@ worker, Ctrl-C."""
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
 import signal
 import sys
@@ -146,6 +147,28 @@ def test_ctrl_c_keeps_the_finished_points():
     assert df.attrs["interrupted"] is True
     assert list(df["status"]) == ["ok", "ok", "interrupted", "interrupted"]
     assert df["metric"].notna().sum() == 2
+    for (R, C), v in df["metric"].iloc[:2].items():
+        assert v == pytest.approx(expected_final(R, C), abs=1e-5)
+
+
+def test_ctrl_c_stops_the_process_pool_and_keeps_the_finished_points(ctrl_c):
+    # A real SIGINT once the first point is in (conftest.py's ctrl_c presses it from the
+    # progress bar's update): the pool is terminated, the other points are marked.
+    children = set(mp.active_children())
+    bars = ctrl_c(after=1)
+    grid = {"R": [1.0, 2.0, 4.0], "C": [0.25, 0.5]}
+    df = sweep(ex.rc_circuit(), grid, final_voltage, 1.0, progress=True)
+    (bar,) = bars
+    assert bar.closed and not bar.late
+    assert df.attrs["interrupted"] is True
+    done = df[df["status"] == "ok"]
+    assert len(done) == 1 and (df["status"] != "error").all()
+    assert (df.loc[df["status"] == "interrupted", "error"] == "interrupted").all()
+    assert df["final_voltage"].notna().sum() == 1
+    (R, C), v = next(iter(done["final_voltage"].items()))
+    assert v == pytest.approx(expected_final(R, C), abs=1e-5)
+    # No worker left running when sweep returns: they are terminated and waited for.
+    assert not [p for p in set(mp.active_children()) - children if p.is_alive()]
 
 
 def test_process_pool_matches_serial_and_reports_errors():

@@ -196,14 +196,18 @@ def _run_pool(token: str, blob: bytes, points: list[dict[str, Any]], n_workers: 
     return False
 
 
-def _terminate(pool: ProcessPoolExecutor) -> None:
-    processes = getattr(pool, "_processes", None) or {}
-    for proc in list(processes.values()):
+def _terminate(pool: ProcessPoolExecutor, timeout: float = 10.0) -> None:
+    """Stop the pool's workers now (Ctrl-C) and wait for them, so that none outlives the
+    sweep that returns."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for proc in processes:
         try:
             proc.terminate()
         except Exception:  # pragma: no cover - already gone
             pass
     pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        proc.join(timeout)
 
 
 def _run_executor(executor: Executor, token: str, blob: bytes, points: list[dict[str, Any]],
