@@ -60,9 +60,10 @@ class CycleMetric:
     """Amplitude and period of valve1's outlet pressure at the end of a run.
 
     Amplitude (peak-to-peak, and relative to the mean) over the last ``window`` seconds; the
-    period from the upward zero crossings after ``settle`` seconds (``cycle_metrics`` of
-    ``oscillation_test_case.py``). ``oscillating`` is 1.0 when the relative amplitude exceeds
-    1 % and at least two periods were found. Non-oscillating points get period NaN.
+    period from like (upward and downward) zero crossings after ``settle`` seconds
+    (``cycle_metrics`` of ``oscillation_test_case.py``). ``oscillating`` is 1.0 when the
+    relative amplitude exceeds 1 % and at least two periods were found. Non-oscillating
+    points get period NaN.
     """
 
     window: float = 30.0

@@ -3,8 +3,9 @@
 A 2-D grid of a friction scale (``fric_scale`` of both pistons: multiplies Fs and Fc; Fv, σ0
 and σ1 stay) and a dead-volume scale (``V0_l`` and ``V0_u`` of both actuators, reference
 1.5e-4 m³), the quasi-steady amplitude (peak-to-peak of valve1's outlet pressure over the
-last 30 s of 60 s) and period (upward zero crossings after 15 s) at each point, as two heat
-maps. Shape: no oscillation below a threshold of either factor, whatever the other.
+last 30 s of 60 s) and period (like up- and downward zero crossings after 15 s) at each
+point, as two heat maps. Shape: no oscillation below a threshold of either factor, whatever
+the other.
 
 Run::
 
