@@ -15,7 +15,7 @@ measured in the same run (a baseline that itself scales near-linearly). Run:
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
 import types
 
@@ -89,7 +89,10 @@ def _nx_matching(cs) -> float:
 
 
 if __name__ == "__main__":
-    sizes = [int(a) for a in sys.argv[1:]] or [100, 1000, 10000]
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("sizes", type=int, nargs="*", default=[100, 1000, 10000],
+                    help="ladder stages N (default: 100 1000 10000)")
+    sizes = ap.parse_args().sizes
     previous, prev_n = None, 1
     for n in sizes:
         t = run(n)
