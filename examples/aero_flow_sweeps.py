@@ -37,16 +37,17 @@ together. Writes ``aero_flow.csv`` (one row per point: knob, value, metric),
 ``--quick``: 5 cells, 40 s, the reference, aero_scale 0.25 and 3, aero_shape ±0.2,
 flow_scale 0.95 and 1.05, flow_shape −0.1 and +0.05 (9 points, about 70 s CPU).
 
-Result of the full sweep (10 cells, 60 s, IDAS; reference cycle 0.34 bar peak-to-peak,
-11.2 s): far-off torque scales change the dynamics markedly (no oscillation at ×0–×0.25,
-a 1.42 bar, 10 s cycle at ×3), but near the reference the map is patchy (×0.75–×0.9
-oscillate, ×1.1–×2 settle or keep a few-% residue): the system is multistable. The shape
-term is ≈ 1 + 0.98·scaleaero at the design angles (16.9°, 18.8°), so it acts mostly like a
-scale: +0.2…+0.5 give a large, fast cycle (1.2–1.5 bar, 5.6–6.2 s). The flow
-characteristic shows the paper's threshold: a few % less f(α) at the operating point and
-the oscillation vanishes (flow_scale 0.98 oscillates, ≤ 0.95 does not; flow_shape −0.05
-oscillates, ≤ −0.1 does not; the valves stall 3.5–5 % below the target), while 1–10 % more
-gives the reference or a larger, faster cycle (1.1 bar, 5.5 s at +5 %).
+Result of the full sweep (10 cells, 60 s, IDAS; reference cycle 0.36 bar peak-to-peak,
+9.0 s): far-off torque scales change the dynamics markedly (×0–×0.5: a faster, larger
+cycle, 0.99 bar, 4.6–4.9 s; ×3: a 1.41 bar, 9.8 s cycle), but near the reference the map is
+patchy (×0.75 keeps the reference cycle, ×0.9–×2 settle): the system is multistable. The
+shape term is ≈ 1 + 0.98·scaleaero at the design angles (16.9°, 18.8°), so it acts mostly
+like a scale: −0.3…+0.1 keep the reference cycle, +0.2 and +0.3 give a large, fast one
+(1.24 bar, 5.7 s), ±0.5 settle. The flow characteristic shows the paper's threshold: a few
+% less f(α) at the operating point and the oscillation vanishes (flow_scale 0.98 oscillates,
+≤ 0.95 does not; flow_shape −0.02 oscillates, ≤ −0.05 does not), while 1–20 % more keeps
+an oscillation (the reference cycle up to +2 %, a faster 0.45 bar, 5.6 s one at +10 %,
+smaller ones at +5 % and +20 %).
 """
 
 from __future__ import annotations
