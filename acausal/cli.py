@@ -102,18 +102,22 @@ def build_parser() -> argparse.ArgumentParser:
     st = sub.add_parser("stats", help="print causalization statistics of a model")
     st.add_argument("model", help="MODULE:CLASS, MODULE a dotted name or a .py path")
     st.add_argument("--component", default="", help="statistics of this subtree only")
-    st.add_argument("--param", action="append", metavar="PATH=VALUE")
+    st.add_argument("--param", action="append", metavar="PATH=VALUE",
+                    help="override a parameter by dotted path (repeatable)")
     st.add_argument("--report", action="store_true", help="also print the block report")
     st.set_defaults(func=_cmd_stats)
     si = sub.add_parser("simulate", help="simulate a model")
-    si.add_argument("model")
-    si.add_argument("--stop-time", type=float, required=True)
-    si.add_argument("--solver", default="idas")
-    si.add_argument("--param", action="append", metavar="PATH=VALUE")
-    si.add_argument("--n-points", type=int, default=500)
-    si.add_argument("--csv")
-    si.add_argument("--plot")
-    si.add_argument("--var", action="append")
+    si.add_argument("model", help="MODULE:CLASS, MODULE a dotted name or a .py path")
+    si.add_argument("--stop-time", type=float, required=True, help="end time [s]")
+    si.add_argument("--solver", default="idas",
+                    help="idas (default), cvodes, BDF, Radau, LSODA, RK45, DOP853")
+    si.add_argument("--param", action="append", metavar="PATH=VALUE",
+                    help="override a parameter by dotted path (repeatable)")
+    si.add_argument("--n-points", type=int, default=500, help="output points (500)")
+    si.add_argument("--csv", metavar="FILE", help="write every variable to this CSV file")
+    si.add_argument("--plot", metavar="FILE", help="plot --var (default: the states) to a PNG")
+    si.add_argument("--var", action="append",
+                    help="variable to print and plot (repeatable; default: the states)")
     si.set_defaults(func=_cmd_simulate)
     return p
 

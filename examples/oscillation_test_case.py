@@ -38,7 +38,8 @@ of each period at each extreme (srpv-physics.md §4: period ≈ 8.8 s, 1.82-2.18
 14.9-18.9° and 17.4-20.3°). The reducers' pilot lag is 1 ms here (``TAU_PILOT``): the
 checked set had none, and the library's 20 ms lengthens the period to 11.2 s.
 
-Solvers: IDAS converges at rtol 1e-5/atol 1e-6 (identical cycle down to 1e-7/1e-10).
+Solvers: IDAS converges at rtol 1e-5/atol 1e-6 (at 1e-7/1e-9 the period and amplitude
+agree to 0.1 %).
 Absolute tolerances are per unit of each state's ``nominal`` (pressures 1e5 Pa, bristle
 deflection 1e-5 m, ...). Before that scaling CVODES needed ``--atol 1e-10``: one absolute
 tolerance for all states left the small ones (bristle, piston position and velocity)

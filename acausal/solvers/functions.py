@@ -43,7 +43,16 @@ from acausal.solvers.counters import BUILD_COUNTS
 if TYPE_CHECKING:
     from acausal.solvers.problem import DAEProblem
 
-__all__ = ["ProblemFunctions", "get_functions", "ROOTFINDER_DEFAULTS"]
+__all__ = ["ProblemFunctions", "get_functions", "ROOTFINDER_DEFAULTS", "Z_LINEAR_SOLVER"]
+
+#: Linear solver of the torn blocks (Newton steps, the step test, the implicit-function
+#: derivatives): LAPACK's dense QR. A singular block Jacobian (a fold) gives inf, not an
+#: error, like CasADi's own sparse ``"qr"``; but that one does not scale its Householder
+#: vectors and returns NaN for a well-conditioned matrix with entries near 1e-150 (their
+#: squares underflow), which a torn block whose solution component is exactly zero produces
+#: as Newton drives it to zero (1e-43, 1e-86, ...): the SRPV case's pin angle made the
+#: right-hand side and its Jacobian NaN and stopped Radau.
+Z_LINEAR_SOLVER = "lapackqr"
 
 #: Default options of the rootfinder that eliminates z in the ODE form. The rootfinder runs
 #: without ``error_on_fail``; its result is accepted only if one more Newton step would
@@ -56,11 +65,14 @@ __all__ = ["ProblemFunctions", "get_functions", "ROOTFINDER_DEFAULTS"]
 #: full steps converge quadratically, and a backtracking search makes every evaluation where
 #: a torn block has no solution about 30 times slower (dozens of residuals per iteration),
 #: which an integrator probing such a region pays thousands of times.
+#: The linear solver is :data:`Z_LINEAR_SOLVER`, also for the derivatives through the
+#: rootfinder.
 ROOTFINDER_DEFAULTS: dict[str, dict[str, Any]] = {
     "newton": {"abstol": 1e-12, "max_iter": 25, "line_search": False, "error_on_fail": False,
-               "show_eval_warnings": False},
+               "show_eval_warnings": False, "linear_solver": Z_LINEAR_SOLVER},
     "kinsol": {"abstol": 1e-12, "max_iter": 25, "error_on_fail": False,
-               "show_eval_warnings": False, "disable_internal_warnings": True},
+               "show_eval_warnings": False, "disable_internal_warnings": True,
+               "linear_solver": Z_LINEAR_SOLVER},
 }
 
 #: Convergence test of a torn block's solution: ``|J^-1 alg(z)| <= Z_STEP_TOL (1 + |z|)``
@@ -240,8 +252,11 @@ class ProblemFunctions:
             z = self._rootfinder(zg, tm, xm, pm)
             # QR: a singular Jacobian (a fold of the torn block) gives inf, not an error
             step = ca.solve(self.alg_jac_z(z, tm, xm, pm), self.alg_of_z(z, tm, xm, pm),
-                            "qr")
-            ok = ca.norm_inf(step) <= Z_STEP_TOL * (1 + ca.norm_inf(z))  # False for NaN
+                            Z_LINEAR_SOLVER)
+            # norm_inf skips NaN (max of [nan, nan] is 0): without the norm_1 test a NaN
+            # step would accept a z that the rootfinder did not solve
+            ok = ca.logic_and(ca.norm_inf(step) <= Z_STEP_TOL * (1 + ca.norm_inf(z)),
+                              ca.norm_1(step) + ca.norm_1(z) < ca.inf)
             safe = ca.if_else(ok, z, ca.MX(ca.DM.nan(self.nz, 1)), True)
             return ca.Function("acausal_zsolve_ok", [zg, tm, xm, pm], [safe, ok],
                                ["z_guess", "t", "x", "p"], ["z", "ok"])
