@@ -39,7 +39,7 @@ from components.srpv import (
     laws,
     waveform,
 )
-from components.srpv.valve import FLOW_CHARACTERISTIC, TORQUE_COEFFICIENT
+from components.srpv.valve import FLOW_CHARACTERISTIC, TORQUE_COEFFICIENT, piston_aero_force
 
 KAPPA, R, CV = Air.kappa, Air.R, Air.cv
 FS, FC, VS, FV = 40.0, 15.0, 0.002, 200.0  # srpv-physics.md §3
@@ -386,6 +386,10 @@ def test_valve_characteristic_and_closing_torque(bench):
         assert out["valve.T_aero"] == pytest.approx(expected, rel=1e-12)
         # the mechanism is driven towards closing for both flow directions
         assert out["angle.flange.tau"] == pytest.approx(-expected, rel=1e-12)
+        # the force at the piston used by the set-pressure design: the same torque through
+        # the linkage ratio dφ/ds
+        assert piston_aero_force(30.0, 3e5 - p_b, 0.1, 28.0) == pytest.approx(
+            out["valve.T_aero"] * 28.0, rel=1e-12)
     shaped = ev(**{"valve.aero_shape": 0.2, "angle.phi": math.radians(15.0)})
     plain = ev(**{"angle.phi": math.radians(15.0)})
     assert shaped["valve.T_aero"] == pytest.approx(plain["valve.T_aero"] * 1.2, rel=1e-12)

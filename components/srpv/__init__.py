@@ -66,11 +66,18 @@ from .piston import Piston
 from .reducers import PressurePilot, PressureReducers, ReducerValve
 from .sensing import SensingLine
 from .thermal import FixedTemperature, PrescribedHeatFlow, ThermalConductor, ThermalMass
-from .valve import FLOW_CHARACTERISTIC, TORQUE_COEFFICIENT, Valve, shape_deviation
+from .valve import (
+    FLOW_CHARACTERISTIC,
+    TORQUE_COEFFICIENT,
+    Valve,
+    piston_aero_force,
+    shape_deviation,
+)
 
 __all__ = [
     "Air", "IdealGas", "GasPort", "Pipe", "Valve", "FLOW_CHARACTERISTIC",
-    "TORQUE_COEFFICIENT", "shape_deviation", "Chamber", "Piston", "SensingLine", "PressureReducers",
+    "TORQUE_COEFFICIENT", "shape_deviation", "piston_aero_force", "Chamber", "Piston",
+    "SensingLine", "PressureReducers",
     "ReducerValve", "PressurePilot", "ThermalMass", "ThermalConductor", "FixedTemperature",
     "PrescribedHeatFlow", "SignalSource", "GasReservoir", "PressureBoundary",
     "QuadraticOutlet", "FluidReservoir", "Ambient", "MassFlowSource", "waveform",
