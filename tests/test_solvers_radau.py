@@ -81,6 +81,22 @@ def test_a_nan_newton_step_does_not_pass_for_a_solution() -> None:
     assert z + 0.1 * z**1.5 == pytest.approx(0.5, abs=1e-12)
 
 
+def test_an_infinite_block_jacobian_does_not_pass_for_a_solution() -> None:
+    """a + 0.1 sqrt(a) = x from the guess a = 0, where d/da is infinite: the Newton step
+    J^-1 r is 0 whatever the residual, so the step test alone would accept the unsolved
+    guess; z is NaN there, and from a guess where Newton works the block is solved."""
+    t, x, a = ca.SX.sym("time"), ca.SX.sym("x"), ca.SX.sym("a")
+    P = DAEProblem(t=t, x=x, z=a, p=E, ode=-a, alg=a + 0.1 * ca.sqrt(a) - x,
+                   x_names=["x"], z_names=["a"], p_names=[], p_values=[], x_start=[1.0],
+                   z_start=[0.9], outputs={})
+    fns = ProblemFunctions(P)
+    none = np.zeros(0)
+    assert np.isinf(float(fns.alg_jac_z(0.0, 0.0, 0.5, none)))  # the premise
+    assert np.isnan(float(fns.z_solver(0.0, 0.0, 0.5, none)))
+    z = float(fns.z_solver(0.4, 0.0, 0.5, none))
+    assert z + 0.1 * np.sqrt(z) == pytest.approx(0.5, abs=1e-12)
+
+
 def test_casadis_sparse_qr_is_why_the_torn_blocks_use_lapack(monkeypatch) -> None:
     """With CasADi's sparse "qr" for the torn blocks, the tiny coupling stops Radau at the
     start (NaN Jacobian); the step test rejects the guess that Newton could not move, so

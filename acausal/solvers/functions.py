@@ -251,12 +251,14 @@ class ProblemFunctions:
             xm, pm = ca.MX.sym("x", self.nx), ca.MX.sym("p", self.np)
             z = self._rootfinder(zg, tm, xm, pm)
             # QR: a singular Jacobian (a fold of the torn block) gives inf, not an error
-            step = ca.solve(self.alg_jac_z(z, tm, xm, pm), self.alg_of_z(z, tm, xm, pm),
-                            Z_LINEAR_SOLVER)
-            # norm_inf skips NaN (max of [nan, nan] is 0): without the norm_1 test a NaN
-            # step would accept a z that the rootfinder did not solve
-            ok = ca.logic_and(ca.norm_inf(step) <= Z_STEP_TOL * (1 + ca.norm_inf(z)),
-                              ca.norm_1(step) + ca.norm_1(z) < ca.inf)
+            jac = self.alg_jac_z(z, tm, xm, pm)
+            step = ca.solve(jac, self.alg_of_z(z, tm, xm, pm), Z_LINEAR_SOLVER)
+            # norm_inf skips NaN (max of [nan, nan] is 0): without the finiteness tests a NaN
+            # step would accept a z that the rootfinder did not solve, and an infinite
+            # Jacobian (sqrt at 0) would make the step 0 whatever the residual
+            finite = ca.logic_and(ca.norm_1(step) + ca.norm_1(z) < ca.inf,
+                                  ca.sum1(ca.sum2(ca.fabs(jac))) < ca.inf)
+            ok = ca.logic_and(ca.norm_inf(step) <= Z_STEP_TOL * (1 + ca.norm_inf(z)), finite)
             safe = ca.if_else(ok, z, ca.MX(ca.DM.nan(self.nz, 1)), True)
             return ca.Function("acausal_zsolve_ok", [zg, tm, xm, pm], [safe, ok],
                                ["z_guess", "t", "x", "p"], ["z", "ok"])
