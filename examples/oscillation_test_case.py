@@ -45,7 +45,7 @@ deflection 1e-5 m, ...). Before that scaling CVODES needed ``--atol 1e-10``: one
 tolerance for all states left the small ones (bristle, piston position and velocity)
 uncontrolled and the trajectory left for another attractor after about 5 s. With it, CVODES
 matches the IDAS cycle at atol = rtol·1e-2 (``examples/solver_sensitivity.py``), at about
-25 times the cost of IDAS.
+24 times the cost of IDAS; scipy's BDF, LSODA and Radau match it too, at 11-23 times.
 
 The model is also available to the command line tools::
 

@@ -24,6 +24,10 @@ CVODES's error test did not control the small states (bristle deflection ~1e-5 m
 position and velocity) and the trajectory left for another, larger cycle (atol ≈ 1e-10 was
 needed). With the absolute tolerance scaled by the states' nominal values (``simulate``'s
 ``atol``) it gives the IDAS cycle at atol = rtol·1e-2.
+
+Result (10 cells, ``--stop-time 25``, the paper's metric): required tolerance IDAS 1e-5
+(4.4 s), CVODES 1e-5 (106 s), LSODA 1e-5 (99 s), BDF 1e-4 (49 s), Radau 1e-3 (52 s); RK45
+runs out of its 60-s guard at t = 6.2 s, DOP853's step size collapses at t = 4.9 s.
 """
 
 from __future__ import annotations
@@ -46,6 +50,17 @@ SOLVERS_QUICK = ["idas", "cvodes"]
 RTOLS_QUICK = [1e-4, 1e-5]
 EXPLICIT_QUICK = ["RK45"]
 MATCH = 0.01
+
+
+def metric_for(stop: float) -> pc.CycleMetric:
+    """The cycle metric for a run of ``stop`` seconds: at 25 s the paper's (amplitude over
+    the last 10 s, period over the last 20 s, as ``oscillation_test_case.py`` reports it);
+    from 45 s the sweeps' (last 30 s, periods after 15 s); shorter runs: the second half."""
+    if stop >= 45.0:
+        return pc.CycleMetric(window=30.0, settle=15.0)
+    if stop >= 20.0:
+        return pc.CycleMetric(window=10.0, settle=stop - 20.0)
+    return pc.CycleMetric(window=stop / 2, settle=stop / 2)
 
 
 @dataclass
@@ -105,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         EXPLICIT_QUICK if quick else EXPLICIT)
     guard = args.max_wall_time or (120.0 if quick else 600.0)
     guard_explicit = args.max_wall_time or (10.0 if quick else 60.0)
-    metric = pc.CycleMetric(window=min(30.0, stop / 2), settle=min(15.0, stop / 2))
+    metric = metric_for(stop)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
