@@ -77,22 +77,27 @@ from .compiler.pipeline import CompileOptions  # noqa: E402
 
 if TYPE_CHECKING:
     import control
+    import pandas
 
     from .solvers import DAEProblem
 
 __all__ += ["CompiledModel", "compile", "CompileOptions"]
 
 
-def sweep(model, grid, metric, stop_time, **kwargs):
-    """Simulate ``model`` (a CompiledModel or DAEProblem) at every point of ``grid``.
+def sweep(model: CompiledModel | DAEProblem | Any, *args: Any, **kwargs: Any
+          ) -> pandas.DataFrame:
+    """Simulate ``model`` (a CompiledModel, a DAEProblem or a point function) at every point
+    of a grid, one row per point.
 
-    Compiles nothing: the compiled functions are shipped once to the workers. See
-    :func:`acausal.solvers.sweep` for the options (executor, progress, retries, ...).
+    Compiles nothing: the compiled functions are shipped once to the workers. A compiled
+    model stands for its ``problem``; every other argument (grid, metric, stop time,
+    executor, progress, retries, ...) and its default is that of
+    :func:`acausal.solvers.sweep`, passed through unchanged.
     """
     from .solvers import sweep as _sweep
 
     target = model.problem if isinstance(model, CompiledModel) else model
-    return _sweep(target, grid, metric, stop_time, **kwargs)
+    return _sweep(target, *args, **kwargs)
 
 
 def linearize(model: CompiledModel | DAEProblem, *args: Any, **kwargs: Any
