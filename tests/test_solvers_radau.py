@@ -10,6 +10,8 @@ coupling coefficient of 1e-160.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -63,15 +65,19 @@ def test_rhs_jacobian_through_the_torn_block_is_finite_and_exact() -> None:
     assert J == pytest.approx(-1.0 / (1.0 + 3.0 * z[0]**2), rel=1e-12)  # -da/dx
 
 
+def _one_block(f: Callable[[ca.SX], ca.SX], z_start: float) -> ProblemFunctions:
+    """The functions of ``x' = -a`` with the torn block ``f(a) = x`` (x starts at 1)."""
+    t, x, a = ca.SX.sym("time"), ca.SX.sym("x"), ca.SX.sym("a")
+    P = DAEProblem(t=t, x=x, z=a, p=E, ode=-a, alg=f(a) - x, x_names=["x"], z_names=["a"],
+                   p_names=[], p_values=[], x_start=[1.0], z_start=[z_start], outputs={})
+    return ProblemFunctions(P)
+
+
 def test_a_nan_newton_step_does_not_pass_for_a_solution() -> None:
     """a + 0.1 a^1.5 = x from the guess a = 0, where d/da is 0 * inf = NaN: the Newton step
     is NaN and the rootfinder hands back its guess. CasADi's norm_inf skips NaN, so the
     step test must not rely on it alone: z is NaN there, not the unsolved a = 0."""
-    t, x, a = ca.SX.sym("time"), ca.SX.sym("x"), ca.SX.sym("a")
-    P = DAEProblem(t=t, x=x, z=a, p=E, ode=-a, alg=a + 0.1 * a * ca.sqrt(a) - x,
-                   x_names=["x"], z_names=["a"], p_names=[], p_values=[], x_start=[1.0],
-                   z_start=[0.92], outputs={})
-    fns = ProblemFunctions(P)
+    fns = _one_block(lambda a: a + 0.1 * a * ca.sqrt(a), z_start=0.92)
     none = np.zeros(0)
     assert np.isnan(float(fns.alg_jac_z(0.0, 0.0, 0.5, none)))  # the premise
     assert np.isnan(float(fns.z_solver(0.0, 0.0, 0.5, none)))
@@ -85,11 +91,7 @@ def test_an_infinite_block_jacobian_does_not_pass_for_a_solution() -> None:
     """a + 0.1 sqrt(a) = x from the guess a = 0, where d/da is infinite: the Newton step
     J^-1 r is 0 whatever the residual, so the step test alone would accept the unsolved
     guess; z is NaN there, and from a guess where Newton works the block is solved."""
-    t, x, a = ca.SX.sym("time"), ca.SX.sym("x"), ca.SX.sym("a")
-    P = DAEProblem(t=t, x=x, z=a, p=E, ode=-a, alg=a + 0.1 * ca.sqrt(a) - x,
-                   x_names=["x"], z_names=["a"], p_names=[], p_values=[], x_start=[1.0],
-                   z_start=[0.9], outputs={})
-    fns = ProblemFunctions(P)
+    fns = _one_block(lambda a: a + 0.1 * ca.sqrt(a), z_start=0.9)
     none = np.zeros(0)
     assert np.isinf(float(fns.alg_jac_z(0.0, 0.0, 0.5, none)))  # the premise
     assert np.isnan(float(fns.z_solver(0.0, 0.0, 0.5, none)))

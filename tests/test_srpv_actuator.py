@@ -209,6 +209,27 @@ def _check_case_output(out: Path) -> dict:
     return json.loads((out / "metrics.json").read_text())
 
 
+def _assert_limit_cycle_must_holds(rep: dict) -> None:
+    """Issue 7's must-hold on the last 30 s of the 60-s run: valve1's outlet swings by more
+    than 5 % of its mean, at least three periods agree within 5 % (near the reference
+    check's 8.8 s), both pistons stick at their extremes in every period, and the mean
+    outlet pressures lie within 15 % of 2 and 1 bar."""
+    assert rep["window"] == 30.0 and rep["settle"] == 30.0
+    v1, v2 = rep["valve1"]["outlet"], rep["valve2"]["outlet"]
+    assert v1["window"] == [30.0, 60.0] and v1["period_window"] == [30.0, 60.0]
+    assert v1["peak_to_peak"] > 0.05 * v1["mean"]
+    assert abs(v1["mean"] / 2e5 - 1.0) < 0.15
+    assert abs(v2["mean"] / 1e5 - 1.0) < 0.15
+    periods = np.asarray(v1["periods"])
+    assert periods.size >= 3
+    assert (periods.max() - periods.min()) / periods.mean() < 0.05
+    assert 8.0 < periods.mean() < 10.0
+    for valve in ("valve1", "valve2"):
+        per = rep[valve]["stuck_per_period"]
+        assert len(per) >= 3 and all(top > 0.05 and bottom > 0.05 for top, bottom in per), (
+            valve, per)
+
+
 def test_oscillation_case_quick_shows_a_limit_cycle(tmp_path, capsys):
     assert otc.main(["--quick", "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out
@@ -218,26 +239,14 @@ def test_oscillation_case_quick_shows_a_limit_cycle(tmp_path, capsys):
     assert meta["statistics"]["valve1.actuator"]["states"] == 10
     assert meta["statistics"]["valve1.body"]["states"] == 0
     rep = meta["analysis"]
-    v1, v2 = rep["valve1"]["outlet"], rep["valve2"]["outlet"]
-    # a limit cycle: valve1's outlet pressure swings by more than 5 % of its mean
-    assert v1["peak_to_peak"] > 0.05 * v1["mean"]
+    v1 = rep["valve1"]["outlet"]
     assert math.isfinite(v1["period"]) and 2.0 < v1["period"] < 15.0
-    # the must-hold of issue 7 on the last 30 s (5 cells give the 10-cell cycle to 0.1 %):
-    # at least three periods agreeing within 5 %, near the reference check's 8.8 s
-    periods = np.asarray(v1["periods"])
-    assert v1["period_window"] == [30.0, 60.0] and periods.size >= 3
-    assert (periods.max() - periods.min()) / periods.mean() < 0.05
-    assert 8.0 < periods.mean() < 10.0
-    for valve in ("valve1", "valve2"):
-        per = rep[valve]["stuck_per_period"]
-        assert len(per) >= 3 and all(top > 0.05 and bottom > 0.05 for top, bottom in per), per
+    # the must-hold of issue 7 (5 cells give the 10-cell cycle to 0.1 %)
+    _assert_limit_cycle_must_holds(rep)
     # stick-slip: both pistons rest at their outermost deflections for part of the time
     for valve in ("valve1", "valve2"):
         stick = rep[valve]["sticking"]
         assert stick["top"] > 0.05 and stick["bottom"] > 0.05, (valve, stick)
-    # ... around the set points
-    assert abs(v1["mean"] / 2e5 - 1.0) < 0.15
-    assert abs(v2["mean"] / 1e5 - 1.0) < 0.15
     # the disc angle follows the loop closure α = 45° − φ(s) (closed form of §2.3), to the
     # integrator's tolerance on the algebraic lever angle (atol 1e-6 rad)
     df = pd.read_csv(tmp_path / "oscillation.csv")
@@ -251,22 +260,4 @@ def test_oscillation_case_quick_shows_a_limit_cycle(tmp_path, capsys):
 def test_oscillation_case_60s_limit_cycle(tmp_path):
     """The must-hold checks of issue 7 on the 60-s run (10 cells per pipe)."""
     assert otc.main(["--out", str(tmp_path)]) == 0
-    rep = _check_case_output(tmp_path)["analysis"]
-    assert rep["window"] == 30.0 and rep["settle"] == 30.0
-    v1, v2 = rep["valve1"]["outlet"], rep["valve2"]["outlet"]
-    assert v1["window"] == [30.0, 60.0]
-    assert v1["peak_to_peak"] > 0.05 * v1["mean"]
-    assert abs(v1["mean"] / 2e5 - 1.0) < 0.15
-    assert abs(v2["mean"] / 1e5 - 1.0) < 0.15
-    # at least three periods over the last 30 s, agreeing within 5 % (reference ≈ 8.8 s)
-    assert v1["period_window"] == [30.0, 60.0]
-    periods = np.asarray(v1["periods"])
-    assert 8.0 < periods.mean() < 10.0
-    assert periods.size >= 3
-    assert (periods.max() - periods.min()) / periods.mean() < 0.05
-    # the pistons stick at their outermost deflections for a visible part of each period
-    for valve in ("valve1", "valve2"):
-        per = rep[valve]["stuck_per_period"]
-        assert len(per) >= 3
-        for top, bottom in per:
-            assert top > 0.05 and bottom > 0.05, (valve, per)
+    _assert_limit_cycle_must_holds(_check_case_output(tmp_path)["analysis"])
