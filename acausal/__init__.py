@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from . import connectors, errors
-from .compiler.flatten import FlatSystem, flatten
-from .core import (
+from acausal import connectors, errors
+from acausal.compiler.frontend.flatten import FlatSystem, flatten
+from acausal.core import (
     Connector,
     Constant,
     Eq,
@@ -32,7 +32,7 @@ from .core import (
     partial,
     time,
 )
-from .math import (
+from acausal.math import (
     abs,
     acos,
     asin,
@@ -72,14 +72,14 @@ __all__ = [
     "sqrt", "tan", "tanh", "transpose",
 ]
 
-from .compiled import CompiledModel, compile  # noqa: E402
-from .compiler.pipeline import CompileOptions  # noqa: E402
+from acausal.compiled import CompiledModel, compile  # noqa: E402
+from acausal.compiler.structure.causal import CompileOptions  # noqa: E402
 
 if TYPE_CHECKING:
     import control
     import pandas
 
-    from .solvers import DAEProblem
+    from acausal.solvers import DAEProblem
 
 __all__ += ["CompiledModel", "compile", "CompileOptions"]
 
@@ -94,7 +94,7 @@ def sweep(model: CompiledModel | DAEProblem | Any, *args: Any, **kwargs: Any
     executor, progress, retries, ...) and its default is that of
     :func:`acausal.solvers.sweep`, passed through unchanged.
     """
-    from .solvers import sweep as _sweep
+    from acausal.solvers import sweep as _sweep
 
     target = model.problem if isinstance(model, CompiledModel) else model
     return _sweep(target, *args, **kwargs)
@@ -108,7 +108,7 @@ def linearize(model: CompiledModel | DAEProblem, *args: Any, **kwargs: Any
     that of :func:`acausal.solvers.linearize` (passed through unchanged, so the two cannot
     disagree on what an omitted ``inputs`` or ``outputs`` means).
     """
-    from .solvers import linearize as _linearize
+    from acausal.solvers import linearize as _linearize
 
     target = model.problem if isinstance(model, CompiledModel) else model
     return _linearize(target, *args, **kwargs)

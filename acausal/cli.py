@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .errors import AcausalError, UnknownNameError
+from acausal.errors import AcausalError, UnknownNameError
 
 
 def load_model(spec: str) -> Any:
@@ -51,14 +51,14 @@ def parse_params(items: list[str] | None) -> dict[str, float]:
         try:
             out[k.strip()] = float(v)
         except ValueError:
-            from .errors import ParameterError
+            from acausal.errors import ParameterError
 
             raise ParameterError(f"--param {item!r}: {v!r} is not a number", path=k) from None
     return out
 
 
 def _cmd_stats(args: argparse.Namespace) -> int:
-    from .compiled import compile
+    from acausal.compiled import compile
 
     model = load_model(args.model)
     m = compile(model, parse_params(args.param))
@@ -71,7 +71,7 @@ def _cmd_stats(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from .compiled import compile
+    from acausal.compiled import compile
 
     model = load_model(args.model)
     params = parse_params(args.param)

@@ -6,9 +6,10 @@ import time as _time
 from collections.abc import Mapping
 from typing import Any
 
-from .compiler.codegen import generate
-from .compiler.pipeline import CausalSystem, CompileOptions, compile_structure
-from .compiler.statistics import Statistics, compute
+from acausal.compiler.backend.codegen import generate
+from acausal.compiler.backend.statistics import Statistics, compute
+from acausal.compiler.pipeline import compile_structure
+from acausal.compiler.structure.causal import CausalSystem, CompileOptions
 
 
 class CompiledModel:
@@ -51,14 +52,14 @@ class CompiledModel:
         """Human-readable account of the causalization: states, dummy derivatives, each
         block with its equations and variables and the component they came from, and which
         variable is solved from which equation."""
-        from .compiler.report import report
+        from acausal.compiler.backend.report import report
 
         self.statistics.check_component(component)
         return report(self.causal, component)
 
     def plot_incidence(self, ax: Any = None, component: str = ""):
         """Picture of the BLT-sorted incidence matrix (matplotlib imported only here)."""
-        from .compiler.report import plot_incidence
+        from acausal.compiler.backend.report import plot_incidence
 
         return plot_incidence(self.causal, ax=ax, component=component)
 
@@ -71,13 +72,13 @@ class CompiledModel:
 
     def simulate(self, stop_time: float, **kwargs: Any):
         """Simulate; see :func:`acausal.solvers.simulate` for the options."""
-        from .solvers import simulate
+        from acausal.solvers import simulate
 
         return simulate(self.problem, stop_time, **kwargs)
 
     def initialize(self, **kwargs: Any):
         """Consistent initial values; see :func:`acausal.solvers.initialize`."""
-        from .solvers import initialize
+        from acausal.solvers import initialize
 
         return initialize(self.problem, **kwargs)
 

@@ -22,7 +22,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .errors import (
+from acausal.errors import (
     ConnectError,
     ModelDefinitionError,
     ParameterError,

@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).absolute().parents[1]))
 
 from acausal.solvers import simulate  # noqa: E402
 from acausal.solvers.counters import BUILD_COUNTS  # noqa: E402
-from acausal.solvers.examples import spring_chain  # noqa: E402
+from acausal.solvers.reference_problems import spring_chain  # noqa: E402
 
 
 def interleaved_times(fns: list, repeat: int) -> list[tuple[float, float]]:

@@ -22,11 +22,11 @@ from __future__ import annotations
 import sys
 import time
 
-from acausal.compiler.blt import blt
-from acausal.compiler.index_reduction import dummy_derivatives, pantelides
-from acausal.compiler.matching import UNMATCHED, maximum_matching
-from acausal.compiler.structure import Structure
-from acausal.compiler.tearing import tear
+from acausal.compiler.structure.bipartite import Structure
+from acausal.compiler.structure.blt import blt
+from acausal.compiler.structure.index_reduction import dummy_derivatives, pantelides
+from acausal.compiler.structure.matching import UNMATCHED, maximum_matching
+from acausal.compiler.structure.tearing import tear
 
 
 def build_model(n: int) -> Structure:

@@ -23,8 +23,8 @@ import networkx as nx
 
 import acausal as ac
 from acausal.compiler import pipeline
+from acausal.compiler.backend.statistics import compute
 from acausal.compiler.pipeline import analyse_structure
-from acausal.compiler.statistics import compute
 from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Resistor
 
 

@@ -1,7 +1,7 @@
 """Aerodynamic-torque and flow-characteristic sensitivities (the paper's Figures 13–16).
 
 One-at-a-time sweeps of the butterfly valve's sensitivity knobs (``valveK.body.*`` of
-``components/srpv/valve.py``, set on both valves together), each around the reference (the
+``acausal/components/srpv/valve.py``, set on both valves together), each around the reference (the
 others at 1, 0, 1, 0)::
 
     T_aero = aero_scale·K(α)·(1 + aero_shape·sin(α_deg·3π/90))·|Δp|·D³
@@ -61,7 +61,7 @@ from pathlib import Path
 import _paper_common as pc  # noqa: I001  (puts this folder on sys.path)
 import numpy as np
 
-from components.srpv.valve import FLOW_CHARACTERISTIC, TORQUE_COEFFICIENT, shape_deviation
+from acausal.components.srpv.valve import FLOW_CHARACTERISTIC, TORQUE_COEFFICIENT, shape_deviation
 
 pc.by_value(sys.modules[__name__])
 

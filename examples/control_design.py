@@ -73,13 +73,7 @@ import oscillation_test_case as otc  # noqa: E402
 
 import acausal  # noqa: E402
 from acausal import Model, Parameter, StructuralParameter, Variable, connect, der  # noqa: E402
-from acausal.connectors import RealInput, RealOutput  # noqa: E402
-from acausal.core import time as t_sym  # noqa: E402
-from acausal.library import signals  # noqa: E402
-from acausal.math import max as ac_max  # noqa: E402
-from acausal.math import min as ac_min  # noqa: E402
-from acausal.math import pi  # noqa: E402
-from components.srpv import (  # noqa: E402
+from acausal.components.srpv import (  # noqa: E402
     Pipe,
     PressureBoundary,
     QuadraticOutlet,
@@ -87,9 +81,15 @@ from components.srpv import (  # noqa: E402
     design_set_pressure,
     laws,
 )
-from components.srpv.actuator import _A_L, _A_ROD, _L_ROD, _R_LEVER, stroke_limits  # noqa: E402
-from components.srpv.medium import Air  # noqa: E402
-from components.srpv.valve import piston_aero_force  # noqa: E402
+from acausal.components.srpv.actuator import _A_L, _A_ROD, _L_ROD, _R_LEVER, stroke_limits  # noqa: E402
+from acausal.components.srpv.medium import Air  # noqa: E402
+from acausal.components.srpv.valve import piston_aero_force  # noqa: E402
+from acausal.connectors import RealInput, RealOutput  # noqa: E402
+from acausal.core import time as t_sym  # noqa: E402
+from acausal.library import signals  # noqa: E402
+from acausal.math import max as ac_max  # noqa: E402
+from acausal.math import min as ac_min  # noqa: E402
+from acausal.math import pi  # noqa: E402
 
 # --------------------------------------------------------------------------------------------
 # parameters

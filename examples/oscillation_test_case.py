@@ -3,7 +3,7 @@
 Inlet reservoir at 3 bar → pipe P1 → ``valve1`` (regulating to 2 bar) → P2 → P3 → ``valve2``
 (regulating to 1 bar) → P4 → quadratic outlet resistance normalised to 10 m/s at 1 bar.
 Four pipes of 20 m and Ø0.1 m (0.63 m³ in all), 10 finite volumes each (Roe fluxes). Each
-valve is a :class:`~components.srpv.SelfRegulatingValve` with a pneumatic actuator: its
+valve is a :class:`~acausal.components.srpv.SelfRegulatingValve` with a pneumatic actuator: its
 reducers are supplied from the last cell of the upstream pipe (``tap_b``) and its sensing
 line taps the first cell of the downstream pipe (``tap_a``). Parameters and the initial
 state are those of srpv-physics.md §3: pipes at the stage pressures (3, 2, 2, 1 bar) at
@@ -67,7 +67,7 @@ import numpy as np
 
 import acausal
 from acausal import Model, StructuralParameter, connect
-from components.srpv import (
+from acausal.components.srpv import (
     Pipe,
     PressureBoundary,
     QuadraticOutlet,

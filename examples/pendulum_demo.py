@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 import acausal as ac
-from acausal.library.examples import RLC, Pendulum
+from acausal.library.demos import RLC, Pendulum
 
 HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:

@@ -12,7 +12,7 @@ import acausal as ac
 from acausal.connectors import RealInput, TranslationalFlange
 from acausal.core import Model, connect
 from acausal.errors import UnknownNameError
-from acausal.library.examples import RLC, MassSpringDamper
+from acausal.library.demos import RLC, MassSpringDamper
 from acausal.library.translational import Mass
 from acausal.solvers import linearize as solvers_linearize
 
@@ -125,8 +125,8 @@ def test_report_of_a_component_checks_the_name_like_for_component():
 
 
 def test_report_of_a_component_computes_the_statistics_once(monkeypatch):
-    from acausal.compiler import report as report_module
-    from acausal.compiler import statistics as statistics_module
+    from acausal.compiler.backend import report as report_module
+    from acausal.compiler.backend import statistics as statistics_module
 
     m = ac.compile(RLC)
     calls = []

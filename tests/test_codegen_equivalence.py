@@ -22,8 +22,8 @@ from scipy.optimize import root
 import acausal as ac
 from acausal import Model, Parameter, Variable, connect, der, inStream
 from acausal.connectors import FluidPort
+from acausal.library.demos import Pendulum
 from acausal.library.electrical import Capacitor, Ground, Inductor, Resistor, SineVoltage
-from acausal.library.examples import Pendulum
 from acausal.library.signals import FirstOrder, Gain
 from acausal.library.thermal import (
     FixedHeatFlow,

@@ -8,16 +8,16 @@ import pytest
 
 import acausal as ac
 from acausal import Model, Parameter, Variable, connect, der
-from acausal.compiler.alias import eliminate_aliases
-from acausal.compiler.solve import INVERTIBLE, invert
+from acausal.compiler.frontend.alias import eliminate_aliases
+from acausal.compiler.symbolic.solve import INVERTIBLE, invert
 from acausal.errors import StructurallySingularError
+from acausal.library.demos import RLC, Pendulum
 from acausal.library.electrical import (
     Capacitor,
     Ground,
     Resistor,
     SineVoltage,
 )
-from acausal.library.examples import RLC, Pendulum
 from acausal.library.translational import Damper, Fixed, Mass, Spring  # noqa: F401
 
 
@@ -449,7 +449,7 @@ def test_fast_sx_operators_match_casadi_and_are_restored():
     # own operators for every operand type, and the originals come back afterwards
     import operator
 
-    from acausal.compiler.flatten import fast_sx_operators
+    from acausal.compiler.frontend.flatten import fast_sx_operators
 
     x, v = ca.SX.sym("x"), ca.SX.sym("v", 3)
     operands = [x, v, ca.SX(2.5), 3, 1.5, ca.DM(4.0), np.array([1.0, 2.0, 3.0]),

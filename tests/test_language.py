@@ -17,8 +17,8 @@ from acausal.errors import (
     PartialModelError,
     UnknownNameError,
 )
+from acausal.library.demos import RC
 from acausal.library.electrical import Ground, Resistor
-from acausal.library.examples import RC
 from acausal.library.thermal import FixedTemperature, HeatCapacitor, ThermalConductor
 from acausal.library.translational import Fixed, Mass, Spring
 

@@ -14,9 +14,9 @@ import pytest
 
 import acausal as ac
 from acausal import Model, Parameter, Variable, der
-from acausal.compiler.alias import eliminate_aliases
-from acausal.compiler.graph import build_graph
-from acausal.compiler.linear_reduce import (
+from acausal.compiler.frontend.alias import eliminate_aliases
+from acausal.compiler.structure.graph import build_graph
+from acausal.compiler.structure.linear_reduce import (
     ALGEBRAIC,
     DERIVATIVE,
     STATE,
@@ -25,13 +25,13 @@ from acausal.compiler.linear_reduce import (
     variable_categories,
 )
 from acausal.errors import StructurallySingularError
+from acausal.library.demos import RC
 from acausal.library.electrical import (
     Capacitor,
     ConstantCurrent,
     Ground,
     Resistor,
 )
-from acausal.library.examples import RC
 
 
 class HiddenOffset(Model):

@@ -7,7 +7,7 @@ import pytest
 from test_srpv_components import ChamberPair  # noqa: E402
 
 import acausal
-from components.srpv.medium import Air
+from acausal.components.srpv.medium import Air
 
 
 @pytest.mark.slow

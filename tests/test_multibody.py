@@ -1,4 +1,4 @@
-"""Tests of the spatial multibody library (components.multibody).
+"""Tests of the spatial multibody library (acausal.components.multibody).
 
 Three mechanisms: a pendulum (tree, 2 states), a spatial four-bar closed by a spherical joint
 (1 DOF, one size-3 nonlinear loop-closure system), and the SRPV actuator linkage of
@@ -13,9 +13,7 @@ import pytest
 
 import acausal
 from acausal import Model, connect
-from acausal.errors import ModelDefinitionError
-from acausal.library import rotational, translational
-from components.multibody import (
+from acausal.components.multibody import (
     Body,
     Fixed,
     FixedTranslation,
@@ -28,9 +26,11 @@ from components.multibody import (
     planar_rotation,
     resolve1,
 )
+from acausal.errors import ModelDefinitionError
+from acausal.library import rotational, translational
 
 try:
-    from components.srpv.laws import mechanism_phi
+    from acausal.components.srpv.laws import mechanism_phi
 except ImportError:  # pragma: no cover - the SRPV laws are written in parallel
     def mechanism_phi(s, r, L):  # noqa: N803
         """Closed form of srpv-physics.md §2.3."""

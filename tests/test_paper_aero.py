@@ -17,9 +17,9 @@ from example_scripts import load
 
 import acausal
 from acausal import Model, connect
+from acausal.components.srpv import GasReservoir, PrescribedAngle, Valve
+from acausal.components.srpv.valve import FLOW_CHARACTERISTIC, TORQUE_COEFFICIENT, shape_deviation
 from acausal.errors import ParameterError
-from components.srpv import GasReservoir, PrescribedAngle, Valve
-from components.srpv.valve import FLOW_CHARACTERISTIC, TORQUE_COEFFICIENT, shape_deviation
 
 # the sweeps start and stop process pools (the fixture is in conftest.py)
 pytestmark = pytest.mark.usefixtures("_no_resource_warnings")

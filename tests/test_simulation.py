@@ -9,8 +9,8 @@ import pytest
 
 import acausal as ac
 from acausal import Model, connect
-from acausal.library.examples import RC
-from acausal.library.examples import MassSpringDamper as MSD
+from acausal.library.demos import RC
+from acausal.library.demos import MassSpringDamper as MSD
 from acausal.library.thermal import HeatCapacitor, ThermalConductor
 
 

@@ -7,7 +7,7 @@ import inspect
 import pytest
 
 import acausal.solvers as solvers
-from acausal.solvers import examples as ex
+from acausal.solvers import reference_problems as ex
 
 PUBLIC_FUNCTIONS = ["simulate", "initialize", "linearize", "sweep"]
 

@@ -9,7 +9,7 @@ import pytest
 
 from acausal.errors import EvaluationError, InitializationError, UnknownNameError
 from acausal.solvers import DAEProblem, initialize, simulate
-from acausal.solvers import examples as ex
+from acausal.solvers import reference_problems as ex
 from acausal.solvers.counters import BUILD_COUNTS
 
 E = ca.SX(0, 1)

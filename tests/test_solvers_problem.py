@@ -11,7 +11,7 @@ import pytest
 import acausal as ac
 from acausal.errors import ParameterError
 from acausal.solvers import DAEProblem, simulate
-from acausal.solvers import examples as ex
+from acausal.solvers import reference_problems as ex
 
 
 def _tiny(**over):

@@ -16,10 +16,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import acausal.solvers.functions as functions
+import acausal.solvers.problem_functions as functions
 from acausal.errors import SolverError
 from acausal.solvers import SOLVERS, DAEProblem, simulate
-from acausal.solvers.functions import ProblemFunctions
+from acausal.solvers.problem_functions import ProblemFunctions
 
 E = ca.SX(0, 1)
 A0 = 0.6823278038280193  # the real root of a + a^3 = 1

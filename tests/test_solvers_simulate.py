@@ -15,7 +15,7 @@ import pytest
 
 from acausal.errors import EvaluationError, ParameterError, SolverError, UnknownNameError
 from acausal.solvers import SOLVERS, DAEProblem, Result, simulate
-from acausal.solvers import examples as ex
+from acausal.solvers import reference_problems as ex
 from acausal.solvers.counters import BUILD_COUNTS
 
 E = ca.SX(0, 1)

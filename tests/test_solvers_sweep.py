@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from acausal.errors import ParameterError
-from acausal.solvers import examples as ex
+from acausal.solvers import reference_problems as ex
 from acausal.solvers import sweep
 
 # Metrics below are shipped to worker processes by value, so the workers need not import

@@ -22,9 +22,7 @@ import pytest
 
 import acausal
 from acausal import Model, connect
-from acausal.errors import ParameterError, PartialModelError
-from acausal.library import signals
-from components.srpv import (
+from acausal.components.srpv import (
     Actuator,
     Pipe,
     PressureBoundary,
@@ -35,6 +33,8 @@ from components.srpv import (
     piston_position,
     stroke_limits,
 )
+from acausal.errors import ParameterError, PartialModelError
+from acausal.library import signals
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "examples"))

@@ -15,10 +15,7 @@ import pytest
 
 import acausal
 from acausal import Model, connect, time
-from acausal.connectors import RealOutput
-from acausal.errors import BalanceError, ParameterError
-from acausal.functions import Table1D
-from components.srpv import (
+from acausal.components.srpv import (
     Air,
     Ambient,
     Chamber,
@@ -39,7 +36,10 @@ from components.srpv import (
     laws,
     waveform,
 )
-from components.srpv.valve import FLOW_CHARACTERISTIC, TORQUE_COEFFICIENT, piston_aero_force
+from acausal.components.srpv.valve import FLOW_CHARACTERISTIC, TORQUE_COEFFICIENT, piston_aero_force
+from acausal.connectors import RealOutput
+from acausal.errors import BalanceError, ParameterError
+from acausal.functions import Table1D
 
 KAPPA, R, CV = Air.kappa, Air.R, Air.cv
 FS, FC, VS, FV = 40.0, 15.0, 0.002, 200.0  # srpv-physics.md §3

@@ -1,4 +1,4 @@
-"""Tests of the SRPV constitutive laws (components.srpv.laws) and the medium.
+"""Tests of the SRPV constitutive laws (acausal.components.srpv.laws) and the medium.
 
 Each law is checked against its defining physics (srpv-physics.md): closed-form values,
 limits, symmetries, continuity and finite derivatives where the laws are regularised, an
@@ -16,8 +16,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from acausal.errors import ParameterError
-from components.srpv.laws import (
+from acausal.components.srpv.laws import (
     critical_pressure_ratio,
     euler_flux,
     lugre_force,
@@ -37,7 +36,8 @@ from components.srpv.laws import (
     transmission_ratio,
     valve_mass_flow,
 )
-from components.srpv.medium import Air, IdealGas
+from acausal.components.srpv.medium import Air, IdealGas
+from acausal.errors import ParameterError
 
 KAPPA = 1.4
 T0 = 293.15

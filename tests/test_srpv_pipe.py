@@ -15,8 +15,7 @@ from scipy.optimize import brentq
 
 import acausal
 from acausal import Model, connect
-from acausal.errors import ParameterError
-from components.srpv import (
+from acausal.components.srpv import (
     Air,
     FixedTemperature,
     GasReservoir,
@@ -27,7 +26,8 @@ from components.srpv import (
     Valve,
     laws,
 )
-from components.srpv.valve import FLOW_CHARACTERISTIC
+from acausal.components.srpv.valve import FLOW_CHARACTERISTIC
+from acausal.errors import ParameterError
 
 KAPPA, R = Air.kappa, Air.R
 AREA = math.pi * 0.1**2 / 4.0

@@ -7,9 +7,9 @@ import time
 import networkx as nx
 import pytest
 
-from acausal.compiler.blt import Block, blt, dependency_graph
-from acausal.compiler.matching import maximum_matching
-from acausal.compiler.tearing import TornBlock, check_torn_block, tear
+from acausal.compiler.structure.blt import Block, blt, dependency_graph
+from acausal.compiler.structure.matching import maximum_matching
+from acausal.compiler.structure.tearing import TornBlock, check_torn_block, tear
 
 
 def assert_blt_valid(incidence, eq_match, eqs, unknown, blocks: list[Block]) -> None:

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from acausal.compiler.index_reduction import (
+from acausal.compiler.structure.bipartite import Structure
+from acausal.compiler.structure.index_reduction import (
     PantelidesResult,
     SingularContext,
     StateSelection,
@@ -13,8 +14,7 @@ from acausal.compiler.index_reduction import (
     pantelides,
     require_regular,
 )
-from acausal.compiler.matching import UNMATCHED, maximum_matching
-from acausal.compiler.structure import Structure
+from acausal.compiler.structure.matching import UNMATCHED, maximum_matching
 from acausal.errors import IndexReductionError, Located, StructurallySingularError
 
 

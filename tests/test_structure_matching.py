@@ -7,14 +7,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from acausal.compiler.matching import (
+from acausal.compiler.structure.bipartite import Structure
+from acausal.compiler.structure.matching import (
     UNMATCHED,
     augment,
     dulmage_mendelsohn,
     maximum_matching,
     structural_rank,
 )
-from acausal.compiler.structure import Structure
 
 
 def matching_size(eq_match: list[int]) -> int:

@@ -7,11 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from acausal.compiler.blt import blt, dependency_graph, strong_components
-from acausal.compiler.index_reduction import dummy_derivatives, pantelides
-from acausal.compiler.matching import UNMATCHED, dulmage_mendelsohn, maximum_matching
-from acausal.compiler.structure import Structure
-from acausal.compiler.tearing import check_torn_block, tear
+from acausal.compiler.structure.bipartite import Structure
+from acausal.compiler.structure.blt import blt, dependency_graph, strong_components
+from acausal.compiler.structure.index_reduction import dummy_derivatives, pantelides
+from acausal.compiler.structure.matching import UNMATCHED, dulmage_mendelsohn, maximum_matching
+from acausal.compiler.structure.tearing import check_torn_block, tear
 from acausal.errors import StructurallySingularError
 
 SETTINGS = settings(max_examples=80, deadline=None)

@@ -7,16 +7,17 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
 import casadi as ca
 
-from ..errors import StructurallySingularError
-from .alias import AliasResult, eliminate_aliases
-from .blt import blt
-from .flatten import FlatSystem, flatten
-from .graph import (
+from acausal.compiler.frontend.alias import eliminate_aliases
+from acausal.compiler.frontend.flatten import FlatSystem, flatten
+from acausal.compiler.gc_pause import gc_paused
+from acausal.compiler.structure.bipartite import UNMATCHED
+from acausal.compiler.structure.blt import blt
+from acausal.compiler.structure.causal import CausalSystem, CompileOptions, Step
+from acausal.compiler.structure.graph import (
     SymbolicGraph,
     _located_eq,
     build_graph,
@@ -26,77 +27,16 @@ from .graph import (
     parameter_zero_test,
     singular_context,
 )
-from .index_reduction import (
-    PantelidesResult,
+from acausal.compiler.structure.index_reduction import (
     StateSelection,
     dummy_derivatives,
     pantelides,
     require_regular,
 )
-from .linear_reduce import reduce_linear
-from .solve import LINEAR_VARIABLE
-from .structure import UNMATCHED, Structure, gc_paused
-from .tearing import TornBlock, tear
-
-
-@dataclass
-class CompileOptions:
-    """Switches of the structural compiler.
-
-    solvability : ``"permissive"`` (default) lets an equation be solved for a variable whose
-        coefficient depends on other variables; ``"conservative"`` only allows constant or
-        parameter coefficients (ModelingToolkit's rule). See :mod:`acausal.compiler.solve`.
-    alias : run alias elimination.
-    tearing : tear algebraic loops (otherwise every loop variable is an iteration variable).
-    index_reduction : run Pantelides and dummy derivatives.
-    linear_reduce : find constraints hidden in linear combinations of the constant-coefficient
-        equations (see :mod:`acausal.compiler.linear_reduce`).
-    """
-
-    solvability: str = "permissive"
-    alias: bool = True
-    tearing: bool = True
-    index_reduction: bool = True
-    linear_reduce: bool = True
-
-
-@dataclass
-class Step:
-    """One step of the causal plan: an assignment or an algebraic system."""
-
-    kind: str                    # "assign" or "system"
-    eqs: list[int]
-    vars: list[int]
-    torn: TornBlock | None = None
-    linear: bool = True
-    solve_kind: str = ""         # for assignments: the solvability kind used
-
-    @property
-    def size(self) -> int:
-        return len(self.eqs)
-
-    @property
-    def size_torn(self) -> int:
-        return len(self.torn.tearing_vars) if self.torn is not None else len(self.eqs)
-
-
-@dataclass
-class CausalSystem:
-    """Everything the structural compiler decided, in plain data."""
-
-    flat: FlatSystem
-    reduced: AliasResult
-    graph: SymbolicGraph
-    pantelides: PantelidesResult | None
-    selection: StateSelection
-    steps: list[Step]
-    states: list[int]
-    timings: dict[str, float] = field(default_factory=dict)
-    options: CompileOptions = field(default_factory=CompileOptions)
-
-    @property
-    def structure(self) -> Structure:
-        return self.graph.structure
+from acausal.compiler.structure.linear_reduce import reduce_linear
+from acausal.compiler.structure.tearing import TornBlock, tear
+from acausal.compiler.symbolic.solve import LINEAR_VARIABLE
+from acausal.errors import StructurallySingularError
 
 
 def _is_linear_block(g: SymbolicGraph, eqs: list[int], vars_: list[int]) -> bool:
@@ -114,7 +54,7 @@ def analyse_structure(flat: FlatSystem, options: CompileOptions | None = None
     """Run every structural pass on a flat system and return the causal plan."""
     opts = options or CompileOptions()
     if opts.solvability not in ("permissive", "conservative"):
-        from ..errors import ParameterError
+        from acausal.errors import ParameterError
 
         raise ParameterError(f"solvability={opts.solvability!r}: expected 'permissive' or "
                              "'conservative'", path="solvability")

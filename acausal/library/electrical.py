@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ..connectors import Pin
-from ..core import Model, Parameter, Variable, der
-from ..math import pi, sin
+from acausal.connectors import Pin
+from acausal.core import Model, Parameter, Variable, der
+from acausal.math import pi, sin
 
 
 class OnePort(Model, partial=True):
@@ -69,7 +69,7 @@ class SineVoltage(OnePort):
     offset = Parameter(0.0, unit="V")
 
     def equations(self):
-        from ..core import time
+        from acausal.core import time
 
         yield from super().equations()
         yield self.v == self.offset + self.V * sin(2 * pi * self.f * time)

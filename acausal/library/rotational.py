@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ..connectors import RotationalFlange as Flange
-from ..core import Model, Parameter, Variable, der
+from acausal.connectors import RotationalFlange as Flange
+from acausal.core import Model, Parameter, Variable, der
 
 
 class Inertia(Model):

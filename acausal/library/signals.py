@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from ..connectors import RealInput, RealOutput
-from ..core import Equation, Model, Parameter, StructuralParameter, Variable, der
-from ..errors import ParameterError
+from acausal.connectors import RealInput, RealOutput
+from acausal.core import Equation, Model, Parameter, StructuralParameter, Variable, der
+from acausal.errors import ParameterError
 
 
 class Constant(Model):

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ..connectors import HeatPort
-from ..core import Model, Parameter, Variable, der
+from acausal.connectors import HeatPort
+from acausal.core import Model, Parameter, Variable, der
 
 
 class HeatCapacitor(Model):

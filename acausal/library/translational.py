@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ..connectors import TranslationalFlange as Flange
-from ..core import Model, Parameter, Variable, der
+from acausal.connectors import TranslationalFlange as Flange
+from acausal.core import Model, Parameter, Variable, der
 
 
 class Mass(Model):

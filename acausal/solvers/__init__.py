@@ -10,9 +10,9 @@ with names and initial conditions) as produced by the compiler's code generator.
 * :func:`sweep` - many simulations on a process pool or a dask cluster -> DataFrame
 """
 
+from acausal.problem import DAEProblem
 from acausal.solvers.initialization import InitializationInfo, initialize
 from acausal.solvers.linearization import linearize
-from acausal.solvers.problem import DAEProblem
 from acausal.solvers.result import Result
 from acausal.solvers.simulation import SOLVERS, simulate
 from acausal.solvers.sweeps import sweep

@@ -35,15 +35,15 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import least_squares
 
-from acausal.compiler.matching import augment, maximum_matching
+from acausal.compiler.structure.matching import augment, maximum_matching
 from acausal.errors import EvaluationError, InitializationError
+from acausal.problem import unknown_name
 from acausal.solvers.counters import BUILD_COUNTS
-from acausal.solvers.problem import unknown_name
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
-    from acausal.solvers.problem import DAEProblem
+    from acausal.problem import DAEProblem
 
 __all__ = ["initialize", "InitializationInfo", "nonfinite_outputs"]
 

@@ -21,16 +21,16 @@ import casadi as ca
 import numpy as np
 
 from acausal.errors import SolverError
+from acausal.problem import unknown_name
 from acausal.solvers.counters import BUILD_COUNTS
-from acausal.solvers.functions import get_functions
 from acausal.solvers.initialization import initialize
-from acausal.solvers.problem import unknown_name
+from acausal.solvers.problem_functions import get_functions
 from acausal.solvers.result import Result
 
 if TYPE_CHECKING:
     import control
 
-    from acausal.solvers.problem import DAEProblem
+    from acausal.problem import DAEProblem
 
 __all__ = ["linearize", "signal_name"]
 

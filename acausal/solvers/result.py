@@ -15,14 +15,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from acausal.errors import UnknownNameError
-from acausal.solvers.problem import unknown_name
+from acausal.problem import unknown_name
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from acausal.solvers.functions import ProblemFunctions
+    from acausal.problem import DAEProblem
     from acausal.solvers.initialization import InitializationInfo
-    from acausal.solvers.problem import DAEProblem
+    from acausal.solvers.problem_functions import ProblemFunctions
 
 __all__ = ["Result"]
 

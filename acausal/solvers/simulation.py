@@ -72,12 +72,12 @@ import numpy as np
 
 from acausal.errors import EvaluationError, OptionError, SolverError
 from acausal.solvers.counters import BUILD_COUNTS
-from acausal.solvers.functions import ProblemFunctions, freeze, get_functions
 from acausal.solvers.initialization import initialize, nonfinite_outputs
+from acausal.solvers.problem_functions import ProblemFunctions, freeze, get_functions
 from acausal.solvers.result import Result
 
 if TYPE_CHECKING:
-    from acausal.solvers.problem import DAEProblem
+    from acausal.problem import DAEProblem
 
 __all__ = ["simulate", "SOLVERS"]
 

@@ -51,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from acausal.solvers.problem import DAEProblem
+from acausal.problem import DAEProblem
 from acausal.solvers.result import Result
 from acausal.solvers.simulation import simulate
 

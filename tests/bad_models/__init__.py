@@ -122,7 +122,7 @@ def eq_line(cls: type, text: str) -> str:
 
 
 def _collect() -> list[Case]:
-    from . import api, definition, parameters, runtime, structural
+    from tests.bad_models import api, definition, parameters, runtime, structural
 
     cases: list[Case] = []
     for mod in (structural, definition, parameters, runtime, api):

@@ -6,9 +6,8 @@ import functools
 
 import acausal as ac
 from acausal.errors import OptionError, ParameterError, UnknownNameError
-
-from . import Case
-from .parameters import RC
+from tests.bad_models import Case
+from tests.bad_models.parameters import RC
 
 
 @functools.cache

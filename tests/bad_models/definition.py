@@ -13,8 +13,7 @@ from acausal.errors import (
 )
 from acausal.library.electrical import Ground, OnePort, Resistor
 from acausal.library.thermal import HeatCapacitor
-
-from . import Case, class_line, eq_line
+from tests.bad_models import Case, class_line, eq_line
 
 
 class UsesPartialComponent(Model):

@@ -5,10 +5,9 @@ from __future__ import annotations
 import acausal as ac
 from acausal import Constant, Model, Parameter, StructuralParameter, Variable, connect, der
 from acausal.errors import ParameterError, UnknownNameError
+from acausal.library.demos import RC
 from acausal.library.electrical import Ground, Resistor
-from acausal.library.examples import RC
-
-from . import Case
+from tests.bad_models import Case
 
 
 class Bounded(Model):

@@ -14,8 +14,7 @@ from dataclasses import dataclass
 
 import acausal as ac
 from acausal.errors import AcausalError
-
-from . import BY_ID, FORBIDDEN, Case
+from tests.bad_models import BY_ID, FORBIDDEN, Case
 
 
 class CaseTimeout(BaseException):

@@ -16,10 +16,9 @@ from acausal.errors import (
     SolverError,
     StructurallySingularError,
 )
+from acausal.library.demos import RC
 from acausal.library.electrical import Capacitor, Ground, Resistor
-from acausal.library.examples import RC
-
-from . import Case, decl_line, eq_line
+from tests.bad_models import Case, decl_line, eq_line
 
 # --------------------------------------------------------------------------- initialization
 

@@ -14,8 +14,7 @@ from acausal.library.electrical import (
     Resistor,
 )
 from acausal.library.translational import Fixed, Mass, RigidRod
-
-from . import Case, class_line, decl_line, eq_line
+from tests.bad_models import Case, class_line, decl_line, eq_line
 
 
 class TooManyEquations(Model):

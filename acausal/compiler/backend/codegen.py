@@ -1,0 +1,172 @@
+"""Code generation: the causal plan as a semi-explicit DAE of CasADi expressions.
+
+States ``x`` are the selected states, algebraic unknowns ``z`` the iteration variables of torn
+blocks (and the unknowns of blocks that stay implicit); every other variable is an explicit
+assignment, inlined into the right-hand sides. All assignments are solved from their own
+equation in terms of the raw symbols and resolved in one forward substitution
+(``casadi.substitute_inplace``), which keeps shared subexpressions shared and the cost linear.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from acausal.compiler.structure.causal import CausalSystem
+from acausal.compiler.symbolic.solve import (
+    LINEAR_CONSTANT,
+    LINEAR_PARAMETER,
+    LINEAR_VARIABLE,
+    invert,
+    solve_linear,
+)
+from acausal.errors import ModelDefinitionError
+
+
+def _solve(cs: CausalSystem, e: int, v: int) -> ca.SX:
+    g = cs.graph
+    r = g.residuals[e]
+    sym = g.symbols[v]
+    kind = g.kinds.get((e, v))
+    if kind in (LINEAR_CONSTANT, LINEAR_PARAMETER, LINEAR_VARIABLE):
+        return solve_linear(r, sym, g.coef[(e, v)])
+    sol = invert(r, sym)
+    if sol is None:  # pragma: no cover - the solvable relation promised a solution
+        raise ModelDefinitionError(f"internal: equation {g.structure.eq_names[e]} could not be "
+                                   f"solved for {g.variables[v].name}")
+    return sol
+
+
+def generate(cs: CausalSystem):
+    """Build the :class:`~acausal.solvers.problem.DAEProblem` of a causal system."""
+    from acausal.problem import DAEProblem
+
+    g = cs.graph
+    s = g.structure
+    flat = cs.flat
+    states = list(cs.states)
+    assigned_syms: list[ca.SX] = []
+    assigned_defs: list[ca.SX] = []
+    z_idx: list[int] = []
+    alg: list[ca.SX] = []
+    residual_names: list[str] = []
+    block_of_z: dict[str, str] = {}
+    for k, step in enumerate(cs.steps):
+        if step.kind == "assign":
+            e, v = step.eqs[0], step.vars[0]
+            assigned_syms.append(g.symbols[v])
+            assigned_defs.append(_solve(cs, e, v))
+            continue
+        torn = step.torn
+        desc = (f"{'linear' if step.linear else 'nonlinear'} system #{k} of size {step.size} "
+                f"(torn {step.size_torn}) in " +
+                ", ".join(sorted({g.origins[e].component or '<top>' for e in step.eqs})))
+        for v in torn.tearing_vars:
+            z_idx.append(v)
+            block_of_z[g.variables[v].name] = desc
+        for e, v in torn.inner:
+            assigned_syms.append(g.symbols[v])
+            assigned_defs.append(_solve(cs, e, v))
+        for e in torn.residual_eqs:
+            alg.append(g.residuals[e])
+            o = g.origins[e]
+            label = f"'{o.label}' " if o.label else ""
+            residual_names.append(f"{label}{s.eq_names[e]} in {o.component or '<top>'}")
+
+    x = ca.vertcat(*[g.symbols[v] for v in states]) if states else ca.SX(0, 1)
+    z = ca.vertcat(*[g.symbols[v] for v in z_idx]) if z_idx else ca.SX(0, 1)
+    params = list(flat.parameters)
+    p_syms = [p.symbol for p in params] + [i.symbol for i in flat.inputs]
+    p_names = [p.name for p in params] + [i.name for i in flat.inputs]
+    p_values = np.array([p.value for p in params] +
+                        [i.start if i.start is not None else 0.0 for i in flat.inputs], float)
+    p = ca.vertcat(*p_syms) if p_syms else ca.SX(0, 1)
+
+    ode = []
+    for v in states:
+        d = s.var_to_diff[v]
+        ode.append(g.symbols[d])
+
+    # outputs: every variable of the graph, every eliminated alias, every parameter
+    out_names: list[str] = []
+    out_exprs: list[ca.SX] = []
+    for v in range(s.n_vars):
+        out_names.append(g.variables[v].name)
+        out_exprs.append(g.symbols[v])
+    for name, el in cs.reduced.eliminated.items():
+        out_names.append(name)
+        out_exprs.append(el.expr)
+    init_res = [r.residual for r in cs.reduced.initial_equations]
+
+    n_ode, n_alg, n_out = len(ode), len(alg), len(out_exprs)
+    exprs = ode + alg + out_exprs + init_res
+    if assigned_syms and exprs:
+        exprs = ca.substitute_inplace(assigned_syms, assigned_defs, exprs, False)[1]
+    exprs = list(exprs)
+    ode_e = exprs[:n_ode]
+    alg_e = exprs[n_ode:n_ode + n_alg]
+    out_e = exprs[n_ode + n_alg:n_ode + n_alg + n_out]
+    init_e = exprs[n_ode + n_alg + n_out:]
+    outputs = dict(zip(out_names, out_e))
+    for prm, sym in zip(params, p_syms):
+        outputs.setdefault(prm.name, sym)
+    for i in flat.inputs:
+        outputs.setdefault(i.name, i.symbol)
+
+    _check_free(ode_e + alg_e, x, z, p, flat.time, "the generated equations")
+
+    def start_of(var) -> float:
+        if var.start is not None:
+            return float(var.start)
+        if var.nominal is not None:
+            return float(var.nominal)
+        return 0.0
+
+    fixed: dict[str, float] = {}
+    guesses: dict[str, float] = {}
+    all_vars = {v.name: v for v in flat.variables}
+    for v in g.variables:
+        all_vars.setdefault(v.name, v)
+    for name, var in all_vars.items():
+        if var.start is None or not var.start_given:
+            continue
+        if var.fixed:
+            fixed[name] = float(var.start)
+        else:
+            guesses[name] = float(var.start)
+
+    return DAEProblem(
+        t=flat.time, x=x, z=z, p=p,
+        ode=ca.vertcat(*ode_e) if ode_e else ca.SX(0, 1),
+        alg=ca.vertcat(*alg_e) if alg_e else ca.SX(0, 1),
+        x_names=[g.variables[v].name for v in states],
+        z_names=[g.variables[v].name for v in z_idx],
+        p_names=p_names, p_values=p_values,
+        x_start=np.array([start_of(g.variables[v]) for v in states], float),
+        x_nominal=np.array([np.nan if g.variables[v].nominal is None else g.variables[v].nominal
+                            for v in states], float),
+        z_start=np.array([start_of(g.variables[v]) for v in z_idx], float),
+        outputs=outputs, fixed=fixed,
+        initial_equations=ca.vertcat(*init_e) if init_e else ca.SX(0, 1),
+        xdot=ca.SX(0, 1), guesses=guesses,
+        inputs=[i.name for i in flat.inputs],
+        residual_names=residual_names, block_of_z=block_of_z,
+        name=flat.name,
+        p_min=np.array([p.min if p.min is not None else -np.inf for p in params] +
+                       [-np.inf] * len(flat.inputs), float),
+        p_max=np.array([p.max if p.max is not None else np.inf for p in params] +
+                       [np.inf] * len(flat.inputs), float),
+        initial_equation_names=[f"{r.origin.label or r.origin.lhs} in "
+                                f"{r.origin.component or '<top>'}"
+                                for r in cs.reduced.initial_equations],
+    )
+
+
+def _check_free(exprs: list[ca.SX], x, z, p, t, what: str) -> None:
+    if not exprs:
+        return
+    allowed = {s.name() for s in ca.symvar(ca.vertcat(x, z, p, t))}
+    free = [s.name() for s in ca.symvar(ca.vertcat(*exprs)) if s.name() not in allowed]
+    if free:  # pragma: no cover - a compiler bug, never a user error
+        raise ModelDefinitionError(f"internal: {what} still contain unresolved symbols "
+                                   f"{free[:10]}")

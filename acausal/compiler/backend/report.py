@@ -1,0 +1,90 @@
+"""Reports of a causal system for people: text, and a picture of the sorted incidence matrix."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from acausal.compiler.backend.statistics import _in, compute
+from acausal.compiler.frontend.flatten import _short
+from acausal.compiler.structure.causal import CausalSystem
+
+
+def report(cs: CausalSystem, component: str = "") -> str:
+    """States, dummy derivatives, and every block with its equations, variables and origins."""
+    g = cs.graph
+    s = g.structure
+    st = compute(cs, component)
+    out = [str(st), ""]
+    out.append("States: " + (", ".join(st.state_names) or "none"))
+    if st.dummy_derivatives:
+        out.append("Dummy derivatives: " + ", ".join(st.dummy_derivatives))
+    if cs.pantelides and cs.pantelides.differentiated:
+        out.append("Differentiated equations:")
+        for e, n in sorted(cs.pantelides.differentiated.items()):
+            o = g.origins[e]
+            if _in(o.component, component):
+                out.append(f"  {s.eq_names[e]}  ×{n}  ({o.component or '<top>'}, "
+                           f"{_short(o.source)})")
+    out.append("")
+    out.append("Sorted equations (BLT order):")
+    for k, step in enumerate(cs.steps):
+        if not all(_in(g.origins[e].component, component) for e in step.eqs):
+            continue
+        if step.kind == "assign":
+            e, v = step.eqs[0], step.vars[0]
+            o = g.origins[e]
+            out.append(f"  [{k}] {g.variables[v].name} := from {s.eq_names[e]}   "
+                       f"({o.component or '<top>'}, {_short(o.source)}; {step.solve_kind})")
+            continue
+        kind = "linear" if step.linear else "nonlinear"
+        comps = sorted({g.origins[e].component or "<top>" for e in step.eqs})
+        out.append(f"  [{k}] {kind} system of size {step.size}, torn to {step.size_torn} "
+                   f"(components: {', '.join(comps)})")
+        t = step.torn
+        out.append("      iteration variables: " +
+                   ", ".join(g.variables[v].name for v in t.tearing_vars))
+        for e in t.residual_eqs:
+            o = g.origins[e]
+            out.append(f"      residual: {s.eq_names[e]}   ({o.component or '<top>'}, "
+                       f"{_short(o.source)})")
+        for e, v in t.inner:
+            out.append(f"      inner: {g.variables[v].name} := from {s.eq_names[e]}")
+    return "\n".join(out)
+
+
+def plot_incidence(cs: CausalSystem, ax: Any = None, component: str = ""):
+    """Spy plot of the incidence matrix with rows and columns in BLT order."""
+    import matplotlib.pyplot as plt
+
+    g = cs.graph
+    s = g.structure
+    eqs, vars_ = [], []
+    blocks = []
+    for step in cs.steps:
+        if not all(_in(g.origins[e].component, component) for e in step.eqs):
+            continue
+        start = len(eqs)
+        eqs.extend(step.eqs)
+        vars_.extend(step.vars)
+        blocks.append((start, len(step.eqs), step.kind != "assign"))
+    col = {v: i for i, v in enumerate(vars_)}
+    xs, ys = [], []
+    for r, e in enumerate(eqs):
+        for v in s.incidence[e]:
+            if v in col:
+                xs.append(col[v])
+                ys.append(r)
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6, 6))
+    ax.scatter(xs, ys, s=max(1.0, 2000.0 / max(1, len(eqs))), marker="s", color="k")
+    for start, n, is_loop in blocks:
+        if is_loop:
+            ax.add_patch(plt.Rectangle((start - 0.5, start - 0.5), n, n, fill=False,
+                                       edgecolor="tab:red", linewidth=1.5))
+    ax.set_xlim(-0.5, len(vars_) - 0.5)
+    ax.set_ylim(len(eqs) - 0.5, -0.5)
+    ax.set_xlabel("unknowns (BLT order)")
+    ax.set_ylabel("equations (BLT order)")
+    ax.set_title(f"Sorted incidence of {cs.flat.name}{' / ' + component if component else ''}"
+                 f" ({len(eqs)} equations; red: algebraic loops)")
+    return ax

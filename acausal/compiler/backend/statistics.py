@@ -1,0 +1,173 @@
+"""Causalization statistics in the style of a Modelica tool's translation log.
+
+Definitions (also in the README):
+
+* ``states``: continuous-time states after index reduction and dummy-derivative selection.
+* ``time_varying``: unknowns left after alias elimination that are neither states nor
+  derivative variables (Dymola's "time-varying variables" with states excluded).
+* ``alias``: variables eliminated as ``a = ±b``; ``constant_variables``: variables eliminated
+  as constants or parameter expressions (``a = 0``, ``a = 2*p``).
+* ``linear_systems`` / ``nonlinear_systems``: sizes of the algebraic loops (BLT blocks with
+  more than one equation, or one equation that cannot be solved explicitly), classified by
+  whether the residuals are linear in the block's unknowns; ``*_torn``: the number of
+  iteration variables of each after tearing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from acausal.compiler.structure.causal import CausalSystem
+
+
+def _in_tree(path: str, prefix: str) -> bool:
+    return prefix == "" or path == prefix or path.startswith(prefix + ".") or \
+        path.startswith(prefix + "[")
+
+
+_in = _in_tree
+
+
+@dataclass
+class Statistics:
+    """Counts of what the structural compiler did, for the whole model or one subtree."""
+
+    component: str
+    states: int
+    time_varying: int
+    alias: int
+    constant_variables: int
+    parameters: int
+    equations: int
+    linear_systems: list[int]
+    linear_systems_torn: list[int]
+    nonlinear_systems: list[int]
+    nonlinear_systems_torn: list[int]
+    assignments: int
+    state_names: list[str] = field(default_factory=list)
+    dummy_derivatives: list[str] = field(default_factory=list)
+    differentiated_equations: int = 0
+    index: int = 0
+    solvability: dict[str, int] = field(default_factory=dict)
+    solvability_rule: str = "permissive"
+    timings: dict[str, float] = field(default_factory=dict)
+    _cs: CausalSystem | None = field(default=None, repr=False, compare=False)
+
+    def for_component(self, path: str, exclude: list[str] | tuple[str, ...] = ()
+                      ) -> Statistics:
+        """The same figures restricted to states, variables and blocks of the subtree ``path``.
+
+        A block belongs to the subtree when all its equations originate there. ``exclude``
+        removes sub-trees (``for_component("valve1", exclude=["valve1.actuator"])``).
+        """
+        self.check_component(path)
+        return compute(self._cs, path, tuple(exclude))
+
+    def check_component(self, path: str) -> None:
+        """Raise :class:`~acausal.errors.UnknownNameError` (with close matches) unless ``path``
+        is ``""`` or a component of the model; cheap, for callers that need only the check."""
+        if self._cs is None:
+            raise ValueError("statistics without their compiled system")
+        from acausal.errors import UnknownNameError
+
+        comps = {v.component for v in self._cs.flat.variables} | \
+            {p.component for p in self._cs.flat.parameters}
+        if path and not any(_in(c, path) for c in comps):
+            raise UnknownNameError(f"no component {path!r} in {self._cs.flat.name}",
+                                   name=path, candidates=sorted(c for c in comps if c))
+
+    def __str__(self) -> str:
+        where = f" of {self.component}" if self.component else ""
+        lines = [
+            f"Statistics{where}:",
+            f"  Continuous time states: {self.states}"
+            + (f"  ({', '.join(self.state_names[:12])}"
+               f"{', ...' if len(self.state_names) > 12 else ''})" if self.state_names else ""),
+            f"  Time-varying variables: {self.time_varying}",
+            f"  Alias variables: {self.alias}",
+            f"  Constant / parameter-expression variables: {self.constant_variables}",
+            f"  Parameters: {self.parameters}",
+            f"  Equations after alias elimination: {self.equations}",
+            f"  Explicit assignments: {self.assignments}",
+            f"  Sizes of linear systems of equations: {self.linear_systems}",
+            f"  Sizes after manipulation of the linear systems: {self.linear_systems_torn}",
+            f"  Sizes of nonlinear systems of equations: {self.nonlinear_systems}",
+            f"  Sizes after manipulation of the nonlinear systems: "
+            f"{self.nonlinear_systems_torn}",
+        ]
+        if self.dummy_derivatives or self.differentiated_equations:
+            dd = ", ".join(self.dummy_derivatives[:6])
+            if len(self.dummy_derivatives) > 6:
+                dd += f", ... ({len(self.dummy_derivatives)} in all; see report())"
+            lines.append(f"  Index reduction: index {self.index}, "
+                         f"{self.differentiated_equations} differentiated equations, "
+                         f"dummy derivatives: {dd or 'none'}")
+        if self.solvability:
+            lines.append(f"  Solvability rule '{self.solvability_rule}': " + ", ".join(
+                f"{k} {v}" for k, v in sorted(self.solvability.items())))
+        return "\n".join(lines)
+
+    def as_dict(self) -> dict:
+        """Plain-dict form (for JSON/CSV output)."""
+        return {k: v for k, v in self.__dict__.items() if not k.startswith("_")}
+
+
+def compute(cs: CausalSystem, path: str = "", exclude: tuple[str, ...] = ()) -> Statistics:
+    """Statistics of the causal system ``cs``, restricted to the subtree ``path``."""
+
+    def _in(c: str, p: str) -> bool:  # noqa: F811 - the subtree test with exclusions
+        return _in_tree(c, p) and not any(_in_tree(c, e) for e in exclude)
+
+    g = cs.graph
+    s = g.structure
+    state_set = set(cs.states)
+    state_names = [g.variables[v].name for v in cs.states if _in(g.variables[v].component, path)]
+    tv = 0
+    for v in range(s.n_vars):
+        var = g.variables[v]
+        if v in state_set or var.kind in ("derivative", "instream"):
+            continue
+        if _in(var.component, path):
+            tv += 1
+    elim = [e for e in cs.reduced.eliminated.values()
+            if _in(e.variable.component, path) and e.variable.kind not in ("derivative",
+                                                                             "instream")]
+    alias = sum(1 for e in elim if e.kind in ("alias", "negated_alias"))
+    const = sum(1 for e in elim if e.kind in ("constant", "parameter"))
+    params = sum(1 for p in cs.flat.parameters if _in(p.component, path))
+    lin, lin_t, nl, nl_t = [], [], [], []
+    n_assign = 0
+    kinds: dict[str, int] = {}
+    for step in cs.steps:
+        if not all(_in(g.origins[e].component, path) for e in step.eqs):
+            continue
+        if step.kind == "assign":
+            n_assign += 1
+            kinds[step.solve_kind] = kinds.get(step.solve_kind, 0) + 1
+            continue
+        for e, v in step.torn.inner:
+            k = g.kinds.get((e, v), "")
+            kinds[k] = kinds.get(k, 0) + 1
+        if step.linear:
+            lin.append(step.size)
+            lin_t.append(step.size_torn)
+        else:
+            nl.append(step.size)
+            nl_t.append(step.size_torn)
+    n_eq = sum(1 for o in g.origins if _in(o.component, path))
+    dummies = [g.variables[v].name for v in cs.selection.dummy_derivatives
+               if _in(g.variables[v].component, path)]
+    pres = cs.pantelides
+    diffs = {e: n for e, n in (pres.differentiated.items() if pres else ())
+             if _in(g.origins[e].component, path)}
+    index = (1 + max(diffs.values())) if diffs else (pres.index if pres and not path else
+                                                      min(pres.index, 1) if pres else 0)
+    return Statistics(
+        component=path, states=len(state_names), time_varying=tv, alias=alias,
+        constant_variables=const, parameters=params, equations=n_eq,
+        linear_systems=lin, linear_systems_torn=lin_t, nonlinear_systems=nl,
+        nonlinear_systems_torn=nl_t, assignments=n_assign, state_names=state_names,
+        dummy_derivatives=dummies,
+        differentiated_equations=sum(diffs.values()),
+        index=index, solvability=kinds,
+        solvability_rule=cs.options.solvability, timings=dict(cs.timings), _cs=cs)

@@ -1,0 +1,233 @@
+"""Block-lower-triangular (BLT) sorting of a matched square system.
+
+With every equation matched to the unknown it determines, "equation i uses the unknown of
+equation j" is a dependency j -> i.  The strongly connected components of that graph are the
+algebraic loops (blocks); a topological order of the components is an evaluation order in
+which each block only needs unknowns of earlier blocks or of itself.
+
+The graph work is done on plain lists with an iterative Tarjan SCC and a heap-based Kahn
+sort: this gives exactly the blocks and order of ``nx.condensation`` +
+``nx.lexicographical_topological_sort`` (the tests cross-check against networkx) but about
+five times faster, which matters at 10^5 equations.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import networkx as nx
+
+from acausal.compiler.gc_pause import gc_paused
+from acausal.compiler.structure.bipartite import UNMATCHED
+
+__all__ = ["Block", "blt", "dependency_graph", "strong_components"]
+
+
+@dataclass
+class Block:
+    """One strongly connected component of the sorted system.
+
+    Attributes
+    ----------
+    eqs : list[int]
+        Equations of the block, ascending.
+    vars : list[int]
+        ``vars[i]`` is the unknown matched to ``eqs[i]``.
+    """
+
+    eqs: list[int]
+    vars: list[int]
+
+    def __len__(self) -> int:
+        return len(self.eqs)
+
+
+def dependency_graph(
+    incidence: Sequence[Sequence[int]],
+    eq_match: Sequence[int],
+    eqs: Sequence[int],
+    unknown: Sequence[bool],
+) -> nx.DiGraph:
+    """Return the equation dependency digraph: edge ``j -> i`` when ``i`` uses ``j``'s unknown.
+
+    For inspection and cross-checks (``nx.condensation`` of it gives the same blocks as
+    :func:`blt`).  Unknowns matched to no equation of ``eqs`` are treated as inputs.
+    """
+    eq_list = sorted(set(eqs))
+    deps = _dependencies(incidence, eq_match, eq_list, unknown)
+    g = nx.DiGraph()
+    g.add_nodes_from(eq_list)
+    g.add_edges_from((eq_list[j], eq_list[i]) for i, row in enumerate(deps) for j in row)
+    return g
+
+
+def _dependencies(
+    incidence: Sequence[Sequence[int]],
+    eq_match: Sequence[int],
+    eq_list: list[int],
+    unknown: Sequence[bool],
+) -> list[list[int]]:
+    """deps[i] = local indices of the equations whose unknowns equation eq_list[i] uses."""
+    solver_of: dict[int, int] = {}
+    for i, e in enumerate(eq_list):
+        v = eq_match[e]
+        if v == UNMATCHED:
+            raise ValueError(f"equation {e} is not matched; BLT needs a matched system")
+        solver_of[v] = i
+    deps: list[list[int]] = []
+    get = solver_of.get
+    for e in eq_list:
+        own = eq_match[e]
+        row = []
+        for v in incidence[e]:
+            if v != own and unknown[v]:
+                j = get(v)
+                if j is not None:
+                    row.append(j)
+        deps.append(row)
+    return deps
+
+
+def _tarjan(adj: list[list[int]]) -> tuple[list[int], int]:
+    """Iterative Tarjan SCC: component id of every vertex (no recursion, linear time)."""
+    n = len(adj)
+    index = [-1] * n
+    low = [0] * n
+    on_stack = [False] * n
+    comp = [-1] * n
+    stack: list[int] = []
+    counter = 0
+    n_comp = 0
+    for root in range(n):
+        if index[root] != -1:
+            continue
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack[root] = True
+        work_v = [root]
+        work_p = [0]
+        while work_v:
+            v = work_v[-1]
+            p = work_p[-1]
+            row = adj[v]
+            if p < len(row):
+                work_p[-1] = p + 1
+                w = row[p]
+                if index[w] == -1:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on_stack[w] = True
+                    work_v.append(w)
+                    work_p.append(0)
+                elif on_stack[w] and index[w] < low[v]:
+                    low[v] = index[w]
+                continue
+            work_v.pop()
+            work_p.pop()
+            if work_v:
+                u = work_v[-1]
+                if low[v] < low[u]:
+                    low[u] = low[v]
+            if low[v] == index[v]:
+                while True:
+                    w = stack.pop()
+                    on_stack[w] = False
+                    comp[w] = n_comp
+                    if w == v:
+                        break
+                n_comp += 1
+    return comp, n_comp
+
+
+@gc_paused
+def strong_components(
+    incidence: Sequence[Sequence[int]],
+    eq_match: Sequence[int],
+    eqs: Sequence[int],
+    unknown: Sequence[bool],
+) -> list[Block]:
+    """The blocks of :func:`blt` without sorting them (cheaper when the order is not needed).
+
+    Blocks come in an arbitrary but deterministic order; each block's equations ascend.
+    """
+    eq_list = sorted(set(eqs))
+    if not eq_list:
+        return []
+    deps = _dependencies(incidence, eq_match, eq_list, unknown)
+    comp, n_comp = _tarjan(deps)
+    members: list[list[int]] = [[] for _ in range(n_comp)]
+    for i, c in enumerate(comp):
+        members[c].append(eq_list[i])
+    return [Block(eqs=m, vars=[eq_match[e] for e in m]) for m in members]
+
+
+@gc_paused
+def blt(
+    incidence: Sequence[Sequence[int]],
+    eq_match: Sequence[int],
+    eqs: Sequence[int],
+    unknown: Sequence[bool],
+) -> list[Block]:
+    """Sort a matched square system into strongly connected blocks in evaluation order.
+
+    Parameters
+    ----------
+    incidence : sequence of sequences of int
+        Equation -> variables.
+    eq_match : sequence of int
+        Equation -> matched unknown (every equation of ``eqs`` must be matched).
+    eqs : sequence of int
+        Equations of the system.
+    unknown : sequence of bool
+        ``unknown[v]`` True when ``v`` is solved for by the system; other variables (states,
+        parameters, inputs) are known and create no dependency.  Unknowns matched to no
+        equation of ``eqs`` are treated as known as well.
+
+    Returns
+    -------
+    list[Block]
+        Blocks such that each block only uses unknowns of earlier blocks or of itself.  Among
+        the valid orders the one is chosen that always emits next the ready block with the
+        smallest equation index (deterministic, and close to declaration order).
+
+    Raises
+    ------
+    ValueError
+        If an equation of ``eqs`` is unmatched.
+    """
+    eq_list = sorted(set(eqs))
+    n = len(eq_list)
+    if n == 0:
+        return []
+    deps = _dependencies(incidence, eq_match, eq_list, unknown)
+    comp, n_comp = _tarjan(deps)
+    members: list[list[int]] = [[] for _ in range(n_comp)]
+    for i in range(n):  # ascending, so each member list is sorted
+        members[comp[i]].append(i)
+    # Kahn's algorithm on the condensation, heap keyed by the smallest equation of a block
+    # (the same order as nx.lexicographical_topological_sort on nx.condensation).
+    succ: list[list[int]] = [[] for _ in range(n_comp)]
+    indeg = [0] * n_comp
+    for i in range(n):
+        ci = comp[i]
+        for j in deps[i]:
+            cj = comp[j]
+            if cj != ci:
+                succ[cj].append(ci)  # duplicates are fine: indeg counts them too
+                indeg[ci] += 1
+    heap = [(members[k][0], k) for k in range(n_comp) if indeg[k] == 0]
+    heapq.heapify(heap)
+    out: list[Block] = []
+    while heap:
+        _, k = heapq.heappop(heap)
+        blk = [eq_list[i] for i in members[k]]
+        out.append(Block(eqs=blk, vars=[eq_match[e] for e in blk]))
+        for k2 in succ[k]:
+            indeg[k2] -= 1
+            if indeg[k2] == 0:
+                heapq.heappush(heap, (members[k2][0], k2))
+    return out

@@ -1,0 +1,482 @@
+"""Exact elimination on the constant-coefficient linear equations: hidden constraints.
+
+A structural analysis sees which variables occur in which equations, not the values of the
+coefficients, so it misses constraints that only appear in a *linear combination* of
+equations: two capacitors in parallel between floating nodes (``c1.v = e1 - e2`` and
+``c2.v = e1 - e2`` hide ``c1.v = c2.v``), an inductor cut set behind internal currents, or
+``x + y = s`` written twice. In the spirit of ModelingToolkit's Bareiss step this pass
+
+1. collects the equations that are linear with *constant* coefficients in the unknowns (every
+   occurrence solvable with a constant coefficient in the graph; rows whose only other
+   occurrences have an exactly-zero coefficient, such as ``(a - b) - a`` that CasADi did not
+   simplify, are re-analysed and cleaned of those occurrences);
+2. peels, without arithmetic, every equation holding a non-state variable that no other such
+   equation contains (it can take part in no combination that cancels that variable), which
+   leaves a small core on the models seen so far (empty on an RC ladder);
+3. eliminates exactly (``fractions.Fraction`` of the float coefficients; a difference below
+   1e-12 of its terms counts as a cancellation, so that ``0.1 x + 0.2 y = 0.3 s`` and
+   ``x + 2 y = 3 s`` are found dependent) on the core, pivoting on algebraic variables
+   first, then on derivative variables, choosing among them the column with the fewest
+   occurrences (little fill-in) with ties broken by variable index, the shortest row by row
+   index. State variables (those whose derivative occurs) are never pivots of this phase, so
+   the rows left are exactly the combinations that involve states only;
+4. replaces each such row that changed by its reduced form (an invertible, unit-triangular
+   row operation, so the system is equivalent) for Pantelides to see and differentiate, and
+   eliminates on the states to find rows that vanish: ``0 = 0`` (a redundant equation: one
+   equation too few) or ``0 = c`` (contradicting equations) raise
+   :class:`~acausal.errors.StructurallySingularError` naming the equations combined and the
+   variables they fail to determine.
+
+Every reduced equation records which original equations it combines, with which factors
+(:class:`ReducedOrigin`). Nothing changes unless some combination involves states only or an
+occurrence has a zero coefficient (the SRPV models have neither). Parameter coefficients are
+left out: the reduction would depend on parameter values, which ``simulate(params=...)`` may
+change without recompiling.
+"""
+
+from __future__ import annotations
+
+import heapq
+from dataclasses import dataclass, field
+from fractions import Fraction
+from math import gcd, lcm
+
+import casadi as ca
+
+from acausal.compiler.frontend.flatten import FlatEquation, FlatSystem
+from acausal.compiler.gc_pause import gc_paused
+from acausal.compiler.structure.bipartite import UNMATCHED
+from acausal.compiler.structure.graph import (
+    SymbolicGraph,
+    _fmt,
+    _located_eq,
+    _located_var,
+    check_structure,
+)
+from acausal.compiler.symbolic.linear import analyse
+from acausal.compiler.symbolic.solve import LINEAR_CONSTANT
+from acausal.errors import Located, StructurallySingularError
+
+ALGEBRAIC, DERIVATIVE, STATE = 0, 1, 2
+_MAX_DENOMINATOR = 10**6  # reduced rows are scaled to integers when this suffices
+#: Relative size below which a difference of coefficients counts as an exact cancellation:
+#: coefficients are the exact rationals of floats, and decimal literals such as 0.1 and 0.3
+#: are not exact multiples of each other in binary.
+_CANCEL = Fraction(1, 10**12)
+
+
+@dataclass
+class ReducedOrigin(FlatEquation):
+    """Origin of an equation replaced by a linear combination of equations.
+
+    ``combination`` lists ``(origin, factor)`` of the original equations: the reduced residual
+    is ``sum(factor * residual(origin))`` with the cancelled occurrences removed. The
+    component and source line are those of the equation it replaces.
+    """
+
+    combination: tuple[tuple[FlatEquation, float], ...] = ()
+
+
+@dataclass
+class HiddenConstraint:
+    """A combination of equations that involves state variables only.
+
+    ``equation`` is the graph index of the equation it replaced, ``combination`` maps graph
+    equation indices to their factors, ``variables`` are the states it relates.
+    """
+
+    equation: int
+    combination: dict[int, Fraction]
+    variables: list[int]
+
+
+@dataclass
+class LinearReduction:
+    """What the pass found (for tests and reports).
+
+    ``n_linear``: constant-coefficient linear equations; ``n_core``: those left after peeling;
+    ``hidden``: the hidden constraints put into the graph; ``cleaned``: equations whose
+    zero-coefficient occurrences were removed.
+    """
+
+    n_linear: int = 0
+    n_core: int = 0
+    hidden: list[HiddenConstraint] = field(default_factory=list)
+    cleaned: list[int] = field(default_factory=list)
+
+
+def variable_categories(var_to_diff: list[int]) -> list[int]:
+    """``STATE`` for variables whose derivative occurs, ``DERIVATIVE`` for derivatives that are
+    not differentiated themselves, ``ALGEBRAIC`` otherwise (the pivot order of the pass)."""
+    cat = [ALGEBRAIC] * len(var_to_diff)
+    for d in var_to_diff:
+        if d != UNMATCHED:
+            cat[d] = DERIVATIVE
+    for v, d in enumerate(var_to_diff):
+        if d != UNMATCHED:
+            cat[v] = STATE
+    return cat
+
+
+def _linear_rows(g: SymbolicGraph) -> tuple[dict[int, list[int]], dict[int, list[int]]]:
+    """Constant-coefficient rows (graph index -> variables) and the rows whose occurrences
+    are constant except for some that may have an exactly-zero coefficient."""
+    s = g.structure
+    kinds = g.kinds
+    linear: dict[int, list[int]] = {}
+    suspect: dict[int, list[int]] = {}
+    for e in range(s.n_eqs):
+        row, solv = s.incidence[e], s.solvable[e]
+        if any(kinds.get((e, v)) != LINEAR_CONSTANT for v in solv):
+            continue
+        if len(solv) == len(row):
+            linear[e] = row
+        else:
+            suspect[e] = row
+    return linear, suspect
+
+
+def _clean(g: SymbolicGraph, suspect: dict[int, list[int]], linear: dict[int, list[int]]
+           ) -> dict[int, tuple[ca.SX, dict[int, float]]]:
+    """Re-analyse the suspect rows that are affine in form; those whose only other occurrences
+    have a zero coefficient join ``linear``, without them. Returns their new residuals and
+    (nonzero) coefficients."""
+    eqs = [e for e in sorted(suspect) if _affine(g.residuals[e], 8 * len(suspect[e]) + 32)]
+    if not eqs:
+        return {}
+    cols = sorted({v for e in eqs for v in suspect[e]})
+    R = ca.vertcat(*[g.residuals[e] for e in eqs])
+    U = ca.vertcat(*[g.symbols[v] for v in cols])
+    info = analyse(R, U, g.t)
+    cleaned: dict[int, tuple[ca.SX, dict[int, float]]] = {}
+    for le, e in enumerate(eqs):
+        row = info.rows[le]
+        consts = [info.coef_const[k] for _, k in row]
+        if any(c is None for c in consts):
+            continue
+        keep = {cols[c]: k for (c, _), k in zip(row, consts) if k != 0.0}
+        zero = [g.symbols[cols[c]] for (c, _), k in zip(row, consts) if k == 0.0]
+        linear[e] = list(keep)
+        cleaned[e] = (ca.substitute(g.residuals[e], ca.vertcat(*zero), ca.DM.zeros(len(zero))),
+                      keep)
+    return cleaned
+
+
+def _affine(expr: ca.SX, budget: int) -> bool:
+    """Whether ``expr`` is built from sums, differences, negations and products or quotients
+    by constants only (then a zero derivative means independence, unlike ``sign(x)``).
+
+    A cheap test before re-analysing a row: it stops at the first other operation, or after
+    ``budget`` nodes, so a long nonlinear equation costs a few node visits.
+    """
+    stack = [expr]
+    while stack:
+        budget -= 1
+        if budget < 0:
+            return False
+        x = stack.pop()
+        if x.is_symbolic() or x.is_constant():
+            continue
+        op = x.op()
+        if op in (ca.OP_ADD, ca.OP_SUB):
+            stack += [x.dep(0), x.dep(1)]
+        elif op in (ca.OP_NEG, ca.OP_TWICE):
+            stack.append(x.dep(0))
+        elif op == ca.OP_MUL and x.dep(0).is_constant():
+            stack.append(x.dep(1))
+        elif op in (ca.OP_MUL, ca.OP_DIV) and x.dep(1).is_constant():
+            stack.append(x.dep(0))
+        else:
+            return False
+    return True
+
+
+def _peel(linear: dict[int, list[int]], cat: list[int]) -> list[int]:
+    """Drop, repeatedly, each row holding a non-state variable that no other remaining row
+    holds: no combination containing it can cancel that variable. Returns the core rows."""
+    col: dict[int, set[int]] = {}
+    for e, row in linear.items():
+        for v in row:
+            if cat[v] != STATE:
+                col.setdefault(v, set()).add(e)
+    alive = set(linear)
+    stack = sorted(v for v, rows in col.items() if len(rows) == 1)
+    while stack:
+        v = stack.pop()
+        rows = col[v]
+        if len(rows) != 1:
+            continue
+        e = rows.pop()
+        alive.discard(e)
+        for u in linear[e]:
+            if u != v and cat[u] != STATE:
+                ru = col[u]
+                ru.discard(e)
+                if len(ru) == 1:
+                    stack.append(u)
+    return sorted(alive)
+
+
+class _Elimination:
+    """Sparse exact Gaussian elimination over rows ``{variable: Fraction}`` that keeps, for
+    every row, its combination of the original rows."""
+
+    def __init__(self, rows: dict[int, dict[int, Fraction]]) -> None:
+        self.rows = rows
+        self.comb: dict[int, dict[int, Fraction]] = {e: {e: Fraction(1)} for e in rows}
+        self.col: dict[int, set[int]] = {}
+        for e, row in rows.items():
+            for v in row:
+                self.col.setdefault(v, set()).add(e)
+        self.zero = sorted(e for e, row in rows.items() if not row)  # vanished rows
+        for e in self.zero:
+            del self.rows[e]
+
+    def run(self, pivot_vars: set[int], key: list[int], jordan: bool = False) -> list[int]:
+        """Eliminate the columns in ``pivot_vars`` (fewest occurrences first within the same
+        ``key``); returns the pivot rows, which are retired from the active set. With
+        ``jordan`` the pivot rows stay and are reduced by the later pivots as well
+        (Gauss-Jordan: the rows end in reduced row-echelon form)."""
+        heap = [(key[v], len(self.col[v]), v) for v in sorted(pivot_vars) if v in self.col]
+        heapq.heapify(heap)
+        pivots: list[int] = []
+        pivoted: set[int] = set()
+        while heap:
+            k, n, v = heapq.heappop(heap)
+            rows = self.col.get(v, set())
+            cand = rows - pivoted
+            if not cand:
+                continue
+            if len(rows) != n:
+                heapq.heappush(heap, (k, len(rows), v))
+                continue
+            p = min(cand, key=lambda e: (len(self.rows[e]), e))
+            prow, pcomb = self.rows[p], self.comb[p]
+            touched: set[int] = set(prow)
+            for r in sorted(rows - {p}):
+                row, comb = self.rows[r], self.comb[r]
+                f = row[v] / prow[v]
+                for u, a in prow.items():
+                    old = row.get(u, 0)
+                    c = old - f * a
+                    if c and abs(c) <= _CANCEL * abs(old):
+                        c = 0  # what is left of 0.3 - 3 * 0.1: the literals meant zero
+                    if c:
+                        if u not in row:
+                            self.col[u].add(r)
+                        row[u] = c
+                    else:
+                        del row[u]
+                        self.col[u].discard(r)
+                for i, a in pcomb.items():
+                    c = comb.get(i, 0) - f * a
+                    if c:
+                        comb[i] = c
+                    else:
+                        del comb[i]
+                if not row:
+                    self.zero.append(r)
+                    del self.rows[r]
+            pivots.append(p)
+            if jordan:
+                pivoted.add(p)
+                continue
+            for u in prow:
+                self.col[u].discard(p)
+            del self.rows[p]
+            for u in touched:
+                if u in pivot_vars and u != v and self.col[u]:
+                    heapq.heappush(heap, (key[u], len(self.col[u]), u))
+        return pivots
+
+
+def _primitive(row: dict[int, Fraction], comb: dict[int, Fraction]
+               ) -> tuple[dict[int, Fraction], dict[int, Fraction]]:
+    """Scale a reduced row (and its combination) to coprime integers when the denominators
+    are small, with a positive first coefficient, so that printed equations read well."""
+    den = 1
+    for c in row.values():
+        den = lcm(den, c.denominator)
+        if den > _MAX_DENOMINATOR:
+            return row, comb
+    num = 0
+    for c in row.values():
+        num = gcd(num, (c * den).numerator)
+    scale = Fraction(den, num or 1)
+    if row[min(row)] < 0:
+        scale = -scale
+    return ({v: c * scale for v, c in row.items()}, {e: c * scale for e, c in comb.items()})
+
+
+def _offsets(g: SymbolicGraph, eqs: list[int]) -> dict[int, ca.SX]:
+    """The residuals of ``eqs`` at zero unknowns (what is left of parameters and time), from
+    one substitution for all of them."""
+    if not eqs:
+        return {}
+    vs = sorted({v for e in eqs for v in g.structure.incidence[e]})
+    R = ca.vertcat(*[g.residuals[e] for e in eqs])
+    if vs:
+        R = ca.substitute(R, ca.vertcat(*[g.symbols[v] for v in vs]), ca.DM.zeros(len(vs)))
+    return dict(zip(eqs, ca.vertsplit(R)))
+
+
+def _combine(comb: dict[int, Fraction], offsets: dict[int, ca.SX]) -> ca.SX:
+    """``sum(factor * offset)`` over a combination, skipping zero offsets."""
+    off = ca.SX(0)
+    for e in sorted(comb):
+        o = offsets[e]
+        if not (o.is_constant() and float(o) == 0.0):
+            off = off + float(comb[e]) * o
+    return off
+
+
+@gc_paused
+def reduce_linear(g: SymbolicGraph, flat: FlatSystem) -> LinearReduction:
+    """Find hidden linear constraints and put them into the graph (in place).
+
+    Raises
+    ------
+    StructurallySingularError
+        When a combination of equations reduces to ``0 = 0`` or ``0 = c``. Before changing
+        anything the structural check runs: a structurally singular system gets its
+        diagnosis, on the equations as written (it runs only when there is something to do).
+    """
+    s = g.structure
+    cat = variable_categories(s.var_to_diff)
+    linear, suspect = _linear_rows(g)
+    cleaned = _clean(g, suspect, linear)
+    result = LinearReduction(n_linear=len(linear), cleaned=sorted(cleaned))
+    # a constant Jacobian makes a row affine only without jumps (x + floor(x) is not)
+    core = [e for e in _peel(linear, cat) if e in cleaned or g.residuals[e].is_smooth()]
+    result.n_core = len(core)
+    replace: dict[int, tuple[dict[int, Fraction], dict[int, Fraction]]] = {}
+    zero: list[int] = []
+    if core:
+        rows = {e: {v: Fraction(_coef(g, e, v, cleaned)) for v in linear[e]} for e in core}
+        elim = _Elimination(rows)
+        non_state = {v for e in core for v in linear[e] if cat[v] != STATE}
+        elim.run(non_state, cat)
+        zero += elim.zero
+        # the state-only rows in reduced row-echelon form: rows that vanish show a rank
+        # defect, and the structure of the others tells state selection which states are
+        # really independent (x1 + x2 = 0, x0 - x1 - x2 = 0 becomes x0 = 0: x0 cannot be
+        # a state although a structural matching would let it be one)
+        elim.zero = []
+        elim.run({v for row in elim.rows.values() for v in row}, [0] * s.n_vars, jordan=True)
+        zero += elim.zero
+        for e in sorted(elim.rows):
+            if len(elim.comb[e]) > 1:  # changed by the elimination: only states are left
+                replace[e] = _primitive(dict(elim.rows[e]), dict(elim.comb[e]))
+    if zero or replace or cleaned:
+        # a structurally singular system gets the structural diagnosis, on its own equations
+        check_structure(g, flat)
+    if zero:
+        _raise_dependent(g, flat, elim.comb[zero[0]], linear)
+    _replace_all(g, replace)
+    result.hidden = [HiddenConstraint(e, replace[e][1], sorted(replace[e][0]))
+                     for e in sorted(replace)]
+    for e in sorted(cleaned):  # cleaned rows change even when they take part in no combination
+        if e not in replace:
+            _set_row(g, e, cleaned[e][0], g.origins[e], cleaned[e][1])
+    return result
+
+
+def _coef(g: SymbolicGraph, e: int, v: int,
+          cleaned: dict[int, tuple[ca.SX, dict[int, float]]]) -> float:
+    if e in cleaned:
+        return cleaned[e][1][v]
+    return float(g.coef[(e, v)])
+
+
+def _set_row(g: SymbolicGraph, e: int, residual: ca.SX, origin: FlatEquation,
+             coefs: dict[int, float]) -> None:
+    """Put a linear constant-coefficient row into the graph and its structure."""
+    s = g.structure
+    for v in s.incidence[e]:
+        g.coef.pop((e, v), None)
+        g.kinds.pop((e, v), None)
+    vs = sorted(coefs)
+    s.incidence[e] = vs
+    s.solvable[e] = list(vs)
+    for v in vs:
+        g.coef[(e, v)] = ca.SX(coefs[v])
+        g.kinds[(e, v)] = LINEAR_CONSTANT
+    g.residuals[e] = residual
+    g.origins[e] = origin
+    s.eq_names[e] = f"{origin.lhs} == {origin.rhs}"
+
+
+def _replace_all(g: SymbolicGraph,
+                 replace: dict[int, tuple[dict[int, Fraction], dict[int, Fraction]]]) -> None:
+    """Replace each equation ``e`` of ``replace`` by its combination of equations (reduced to
+    its row), all in two sparse products (CasADi's per-operation cost is high)."""
+    eqs = sorted(replace)
+    if not eqs:
+        return
+    used = sorted({i for e in eqs for i in replace[e][1]})
+    # offsets from the unmodified residuals (a combination reads its pivot rows)
+    off = _offsets(g, used)
+    vs = sorted({v for e in eqs for v in replace[e][0]})
+    col_v = {v: k for k, v in enumerate(vs)}
+    col_i = {i: k for k, i in enumerate(used)}
+    rr, rc, rv, cr, cc, cv = [], [], [], [], [], []
+    for k, e in enumerate(eqs):
+        row, comb = replace[e]
+        for v, c in row.items():
+            rr.append(k)
+            rc.append(col_v[v])
+            rv.append(float(c))
+        for i, c in comb.items():
+            cr.append(k)
+            cc.append(col_i[i])
+            cv.append(float(c))
+    A = ca.DM.triplet(rr, rc, ca.DM(rv), len(eqs), len(vs))
+    C = ca.DM.triplet(cr, cc, ca.DM(cv), len(eqs), len(used))
+    lhs = ca.vertsplit(ca.mtimes(A, ca.vertcat(*[g.symbols[v] for v in vs])))
+    rhs = ca.vertsplit(-ca.mtimes(C, ca.vertcat(*[off[i] for i in used])))
+    for k, e in enumerate(eqs):
+        row, comb = replace[e]
+        o = g.origins[e]
+        origin = ReducedOrigin(lhs[k], rhs[k], o.component, o.source, o.cls, "reduced",
+                               f"combination of {len(comb)} equations",
+                               tuple((g.origins[i], float(comb[i])) for i in sorted(comb)))
+        _set_row(g, e, lhs[k] - rhs[k], origin, {v: float(c) for v, c in row.items()})
+
+
+def _raise_dependent(g: SymbolicGraph, flat: FlatSystem, comb: dict[int, Fraction],
+                     linear: dict[int, list[int]]) -> None:
+    """Report equations whose combination ``comb`` vanishes: redundant or contradicting."""
+    s = g.structure
+    eqs = sorted(comb)
+    off = ca.simplify(_combine(comb, _offsets(g, sorted(comb))))
+    cat = variable_categories(s.var_to_diff)
+    vars_ = sorted({v for i in eqs for v in linear[i]})
+    under = [v for v in vars_ if cat[v] != STATE] or vars_
+    extra: list[Located] = [_located_eq(g, i) for i in eqs]
+    factors = " + ".join(f"{_num(comb[i])}·[{k + 1}]" for k, i in enumerate(eqs))
+    numbered = [Located(f"[{k + 1}] {loc.name}", loc.component, loc.source)
+                for k, loc in enumerate(extra)]
+    if off.is_zero():
+        head = (f"The model is singular although structurally regular: {len(eqs)} equations "
+                f"are linearly dependent ({factors} reduces to 0 = 0), so one of them is "
+                "redundant and one equation is missing.")
+        lines = [head, "Redundant: one of these equations is a linear combination of the "
+                 "others:", _fmt(numbered, 24),
+                 "Under-determined: they fail to determine one of these variables:",
+                 _fmt([_located_var(g, v) for v in under], 24)]
+    else:
+        head = (f"The model is singular although structurally regular: {len(eqs)} equations "
+                f"are inconsistent ({factors} reduces to 0 = {off}, which is not zero), so "
+                "they contradict each other.")
+        lines = [head, "Conflicting equations:", _fmt(numbered, 24),
+                 "They are meant to determine one of these variables:",
+                 _fmt([_located_var(g, v) for v in under], 24)]
+    raise StructurallySingularError(
+        "\n".join(lines), system="model", n_equations=s.n_eqs,
+        n_unknowns=sum(1 for v, r in enumerate(s.roots()) if r == v), extra_equations=extra,
+        underdetermined_variables=[_located_var(g, v) for v in under],
+        unconnected=list(flat.unconnected))
+
+
+def _num(c: Fraction) -> str:
+    return str(c.numerator) if c.denominator == 1 else f"({c})"
