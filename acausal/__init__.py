@@ -11,8 +11,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from acausal import connectors, errors
-from acausal.compiler.frontend.flatten import FlatSystem, flatten
-from acausal.core import (
+from acausal.compiler.frontend.flat import FlatSystem
+from acausal.compiler.frontend.flatten import flatten
+from acausal.lang import (
     Connector,
     Constant,
     Eq,

@@ -6,7 +6,7 @@ import time as _time
 from collections.abc import Mapping
 from typing import Any
 
-from acausal.compiler.backend.codegen import generate
+from acausal.compiler.backend.codegen import generate_problem
 from acausal.compiler.backend.statistics import Statistics, compute
 from acausal.compiler.pipeline import compile_structure
 from acausal.compiler.structure.causal import CausalSystem, CompileOptions
@@ -31,7 +31,7 @@ class CompiledModel:
         self.causal = causal
         self.flat = causal.flat
         t0 = _time.perf_counter()
-        self.problem = generate(causal)
+        self.problem = generate_problem(causal)
         causal.timings["codegen"] = _time.perf_counter() - t0
         self.statistics: Statistics = compute(causal)
         self.name = causal.flat.name
@@ -62,6 +62,27 @@ class CompiledModel:
         from acausal.compiler.backend.report import plot_incidence
 
         return plot_incidence(self.causal, ax=ax, component=component)
+
+    def latex(self, component: str = "", form: str = "both") -> str:
+        """LaTeX of the model's equations as written (``lhs = rhs``, per component) and of
+        its causal form in BLT order (assignments ``v := expr``, algebraic systems with their
+        iteration variables and residuals), as one ``aligned`` environment.
+
+        ``component`` restricts both to a subtree, as in :meth:`report`; ``form`` is
+        ``"both"``, ``"equations"`` or ``"causal"``. The naming rule of the variables is in
+        :mod:`acausal.compiler.backend.latex` (sympy is imported only here).
+        """
+        from acausal.compiler.backend.latex import model_latex
+
+        self.statistics.check_component(component)
+        return model_latex(self.causal, component, form)
+
+    def _repr_latex_(self) -> str | None:
+        """Jupyter's rich display: :meth:`latex` in ``$$``, or None (the plain ``repr``) for
+        a model too large to typeset usefully (see ``latex.notebook_latex``)."""
+        from acausal.compiler.backend.latex import notebook_latex
+
+        return notebook_latex(self.causal)
 
     def __repr__(self) -> str:
         st = self.statistics

@@ -4,12 +4,53 @@ Every error a user can provoke is raised as a subclass of :class:`AcausalError`,
 message that names the component path and the offending variable, equation or parameter.
 Structured data sits on the exception as attributes so that tests and tools need not parse
 the text.
+
+It also holds the one rule of the "did you mean" hints (:func:`close_names`, worded by
+:func:`did_you_mean`), used by :class:`UnknownNameError`, by the parameter names of
+:class:`~acausal.problem.DAEProblem` and by the solver names of
+:func:`~acausal.solvers.simulate`, so that every message suggests names the same way.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from difflib import get_close_matches
+
+
+def close_names(name: str, candidates: Iterable[str], n: int = 3, *, cutoff: float = 0.6,
+                ignore_case: bool = True) -> list[str]:
+    """The candidates closest to `name`, best first: the one rule of "did you mean" hints.
+
+    Closeness is difflib's similarity ratio (at least `cutoff`, at most `n` names). With
+    `ignore_case` (the default) the ratio is taken on lower-case text and a candidate that
+    differs from `name` only in case comes first, so that a user who typed ``"r"`` is shown
+    ``"R"``; the suggestions keep the candidates' own spelling. ``ignore_case=False``
+    compares the names as written (what :class:`UnknownNameError` does by default).
+
+    Examples
+    --------
+    >>> close_names("r", ["R", "C"])
+    ['R']
+    >>> close_names("r", ["R", "C"], ignore_case=False)
+    []
+    >>> close_names("idass", ["idas", "cvodes"], n=2, cutoff=0.4)
+    ['idas']
+    """
+    unique = list(dict.fromkeys(candidates))
+    if not ignore_case:
+        return get_close_matches(name, unique, n=n, cutoff=cutoff)
+    lower = {c.lower(): c for c in reversed(unique)}  # the first spelling of each name
+    same_case = [c for c in unique if c.lower() == name.lower()]
+    fuzzy = [lower[c] for c in get_close_matches(name.lower(), list(lower), n=n, cutoff=cutoff)]
+    return list(dict.fromkeys(same_case + fuzzy))[:n]
+
+
+def did_you_mean(suggestions: Sequence[str]) -> str:
+    """``"did you mean 'a', 'b'?"`` for an error message; ``""`` without suggestions."""
+    if not suggestions:
+        return ""
+    return f"did you mean {', '.join(repr(s) for s in suggestions)}?"
 
 
 class AcausalError(Exception):
@@ -35,15 +76,18 @@ class UnknownNameError(ModelDefinitionError, AttributeError):
         modification (``"k.cc"``), the modified variable when one of its attributes is
         unknown (``"m.s"``), or the model's name for names passed to the solvers.
     suggestions : list[str]
-        Close matches among the known names (at most three), also quoted in the message.
+        Close matches among the known names (at most three, see :func:`close_names`), also
+        quoted in the message. `candidates` are compared as written; with
+        ``ignore_case=True`` (the solvers, for the names of a compiled model) a difference
+        in case counts as close.
     """
 
     def __init__(self, message: str, *, path: str = "", name: str = "",
-                 candidates: list[str] | None = None) -> None:
-        unique = list(dict.fromkeys(candidates or []))
-        suggestions = get_close_matches(name, unique, n=3, cutoff=0.6) if name else []
+                 candidates: list[str] | None = None, ignore_case: bool = False) -> None:
+        suggestions = (close_names(name, candidates or [], ignore_case=ignore_case)
+                       if name else [])
         if suggestions:
-            message += f" (did you mean {', '.join(repr(s) for s in suggestions)}?)"
+            message += f" ({did_you_mean(suggestions)})"
         super().__init__(message)
         # after super().__init__: AttributeError.__init__ resets `name` to None
         self.path = path
@@ -175,8 +219,8 @@ class OptionError(AcausalError, ValueError):
 
 
 __all__ = [
-    "AcausalError", "ModelDefinitionError", "UnknownNameError", "ConnectError",
-    "PartialModelError", "ParameterError", "Located", "BalanceError",
+    "close_names", "did_you_mean", "AcausalError", "ModelDefinitionError", "UnknownNameError",
+    "ConnectError", "PartialModelError", "ParameterError", "Located", "BalanceError",
     "StructurallySingularError", "IndexReductionError", "InitializationError", "SolverError",
     "EvaluationError", "OptionError",
 ]

@@ -6,6 +6,12 @@ data object: the code generator fills it, a test can build one by hand, and ever
 entry point (:func:`~acausal.solvers.simulate`, :func:`~acausal.solvers.initialize`,
 :func:`~acausal.solvers.linearize`, :func:`~acausal.solvers.sweep`) takes it.
 
+It lives in neither package on purpose: the compiler's back end
+(:mod:`acausal.compiler.backend.codegen`) produces it and the solvers consume it, so both
+import this module and it imports neither (only :mod:`acausal.errors`). The compiler thus
+never imports the solvers, which sit above it in the layer order, and a problem written by
+hand (:mod:`acausal.solvers.reference_problems`) needs no compilation.
+
 Compiled CasADi functions and integrators are cached on the object itself (attribute
 ``_cache``), so a problem compiles once however many times it is simulated, and the cache
 dies with the problem. Pickling ships the expressions as one serialized CasADi function
@@ -18,34 +24,102 @@ import hashlib
 import threading
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from difflib import get_close_matches
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from acausal.errors import ParameterError, UnknownNameError
+from acausal.errors import ParameterError, close_names, did_you_mean
 
-__all__ = ["DAEProblem", "close_names", "unknown_name"]
-
-
-def close_names(name: str, candidates: list[str], n: int = 3) -> list[str]:
-    """Names close to `name` for "did you mean" hints; case differences count as close."""
-    lower = {c.lower(): c for c in reversed(candidates)}
-    same_case = [c for c in candidates if c.lower() == name.lower()]
-    fuzzy = [lower[c] for c in get_close_matches(name.lower(), list(lower), n=n, cutoff=0.6)]
-    return list(dict.fromkeys(same_case + fuzzy))[:n]
+__all__ = ["DAEProblem", "EventData"]
 
 
-def unknown_name(message: str, *, path: str, name: str,
-                 candidates: list[str]) -> UnknownNameError:
-    """An :class:`UnknownNameError` whose suggestions also catch case differences."""
-    err = UnknownNameError(message, path=path, name=name, candidates=[])
-    close = close_names(name, candidates)
-    if close:
-        err.suggestions = close
-        err.args = (f"{message} (did you mean {', '.join(repr(c) for c in close)}?)",)
-    return err
+@dataclass(eq=False, repr=False)
+class EventData:
+    """The discrete part of a hybrid DAE (Modelica's hybrid DAE semantics, spec appendix B).
+
+    During integration the discrete entries ``p[d_offset:d_offset + n_d]`` of the parameter
+    vector are constants, so the integrator sees a smooth DAE; the zero-crossing functions
+    ``zero`` are watched by its root finder. At an event the solvers run the event iteration:
+    with the parameter vector holding the *pre* values of the discrete entries, one step
+    ``update_d`` gives their new values (and ``update_x`` the states after ``reinit``); the
+    step is repeated with the new values as pre values until nothing changes. Every
+    expression is one of the problem's ``(t, x, z, p)`` and, for the update, ``flags``.
+
+    Attributes
+    ----------
+    d_names : list of str
+        The discrete entries: discrete variables, then the frozen relation values
+        (conditions, named after the relation as written).
+    d_start : numpy.ndarray
+        Their values before the start event.
+    d_offset : int
+        Position of the first discrete entry in ``p``.
+    flags : casadi.SX
+        Column of flag symbols (``initial()``, ``terminal()``, one per ``sample``): 1 in the
+        first iteration of their event, else 0.
+    flag_names : list of str
+        Names of the flags (``"initial()"``, ``"terminal()"``, ``"sample(0, 0.1)"``).
+    zero : casadi.SX
+        Zero-crossing functions, one per state-event relation: the relation ``a < b`` (or
+        ``<=``, ``>``, ``>=``) changes value where ``a - b`` crosses 0.
+    zero_names : list of str
+        The relations as written, with component and source line.
+    zero_condition : list of int
+        Index into ``d_names`` of the condition each crossing freezes.
+    samples : list of (float, float, int)
+        ``(start, interval, flag index)`` of each ``sample``: time events at start + k·interval.
+    time_events : list of (float, str)
+        Fixed instants (relations such as ``time >= t0``) and their names.
+    update_d : casadi.SX
+        New discrete entries after one event-iteration step, function of
+        ``(t, x, z, p, flags)`` with ``p`` holding the pre values.
+    update_x : casadi.SX
+        The states after the ``reinit`` of this step (``x`` itself where nothing reinits).
+    terminate : casadi.SX
+        Column: > 0.5 where a ``terminate()`` fired in this step.
+    terminate_messages : list of str
+    asserts : casadi.SX
+        Column of assert conditions (> 0.5: holds), function of ``(t, x, z, p)``.
+    assert_messages, assert_levels : list of str
+        Message (with component and source line) and level (``"error"`` or ``"warning"``).
+    """
+
+    d_names: list[str]
+    d_start: np.ndarray
+    d_offset: int
+    flags: ca.SX
+    flag_names: list[str]
+    zero: ca.SX
+    zero_names: list[str]
+    zero_condition: list[int]
+    samples: list[tuple[float, float, int]]
+    time_events: list[tuple[float, str]]
+    update_d: ca.SX
+    update_x: ca.SX
+    terminate: ca.SX = field(default_factory=lambda: _empty())
+    terminate_messages: list[str] = field(default_factory=list)
+    asserts: ca.SX = field(default_factory=lambda: _empty())
+    assert_messages: list[str] = field(default_factory=list)
+    assert_levels: list[str] = field(default_factory=list)
+
+    @property
+    def n_d(self) -> int:
+        """Number of discrete entries."""
+        return len(self.d_names)
+
+    def expressions(self) -> list[ca.SX]:
+        """The symbolic parts, in the order :meth:`with_expressions` takes them back."""
+        return [self.flags, self.zero, self.update_d, self.update_x, self.terminate,
+                self.asserts]
+
+    def with_expressions(self, exprs: list[ca.SX]) -> EventData:
+        """The same data over other expressions (after pickling)."""
+        new = object.__new__(EventData)
+        new.__dict__.update(self.__dict__)
+        (new.flags, new.zero, new.update_d, new.update_x, new.terminate,
+         new.asserts) = exprs
+        return new
 
 
 def _empty() -> ca.SX:
@@ -124,6 +198,9 @@ class DAEProblem:
         ``atol * x_nominal[i]`` as the absolute tolerance of state ``i``. No default is
         derived from the start values: a start value is often 0 or an arbitrary guess,
         and a small one would tighten the tolerance without reason.
+    events : EventData, optional
+        The discrete part of a hybrid model (zero crossings, time events, the event
+        iteration's update); None for a purely continuous model.
 
     Notes
     -----
@@ -156,6 +233,7 @@ class DAEProblem:
     p_min: np.ndarray | None = None
     p_max: np.ndarray | None = None
     x_nominal: np.ndarray | None = None
+    events: EventData | None = None
 
     # ------------------------------------------------------------------ construction
     def __post_init__(self) -> None:
@@ -254,12 +332,46 @@ class DAEProblem:
                            ("outputs", self._packed.sx_out(3))):
             if self.xdot.numel() and ca.depends_on(ca.SX(expr), self.xdot):
                 raise ValueError(f"DAEProblem.{what} must not depend on xdot")
+        if self.events is not None:
+            self._check_events()
         # Sizes as plain ints: SX.numel() goes through SWIG and is slow in hot paths.
         self._sizes = (self.x.numel(), self.z.numel(), self.p.numel())
         self._cache: dict[Any, Any] = {}
         self._lock = threading.RLock()
         self._uid: str | None = None
         self._p_index = {n: k for k, n in enumerate(self.p_names)}
+
+    def _check_events(self) -> None:
+        ev = self.events
+        ev.flags = ca.SX(ev.flags)
+        if ev.flags.numel() and not ev.flags.is_valid_input():
+            raise ValueError("EventData.flags must be a column of symbols")
+        ev.d_start = np.asarray(ev.d_start, dtype=float).ravel()
+        n_p = self.p.numel()
+        if len(ev.d_start) != ev.n_d or not 0 <= ev.d_offset <= n_p - ev.n_d:
+            raise ValueError(f"EventData: {ev.n_d} discrete entries at offset {ev.d_offset} "
+                             f"do not fit the {n_p} parameters (or d_start has another length)")
+        checks = (("zero", ev.zero, len(ev.zero_names)), ("update_d", ev.update_d, ev.n_d),
+                  ("update_x", ev.update_x, self.x.numel()),
+                  ("terminate", ev.terminate, len(ev.terminate_messages)),
+                  ("asserts", ev.asserts, len(ev.assert_messages)),
+                  ("flags", ev.flags, len(ev.flag_names)))
+        for what, expr, n in checks:
+            if ca.SX(expr).numel() != n:
+                raise ValueError(f"EventData.{what} has {ca.SX(expr).numel()} entries, its "
+                                 f"names {n}")
+        if len(ev.zero_condition) != len(ev.zero_names) or len(ev.assert_levels) != len(
+                ev.assert_messages):
+            raise ValueError("EventData.zero_condition / assert_levels do not match their names")
+        try:
+            self._events_packed = ca.Function(
+                "acausal_events", [self.t, self.x, self.z, self.p, ev.flags],
+                [ca.SX(e) for e in ev.expressions()[1:]],
+                ["t", "x", "z", "p", "flags"],
+                ["zero", "update_d", "update_x", "terminate", "asserts"])
+        except RuntimeError as err:
+            raise ValueError("EventData expressions depend on symbols other than t, x, z, p "
+                             f"and flags: {err}") from None
 
     # ------------------------------------------------------------------ sizes and names
     @property
@@ -296,6 +408,10 @@ class DAEProblem:
         """Content hash of the problem, stable across processes (used to cache per worker)."""
         if self._uid is None:
             h = hashlib.sha256(self._packed.serialize().encode())
+            if self.events is not None:
+                h.update(self._events_packed.serialize().encode())
+                h.update(repr((self.events.d_names, self.events.d_start.tobytes(),
+                               self.events.samples, self.events.time_events)).encode())
             for arr in (self.p_values, self.x_start, self.z_start, self.x_nominal):
                 h.update(arr.tobytes())
             h.update(repr((self.x_names, self.z_names, self.p_names, list(self.outputs),
@@ -341,7 +457,7 @@ class DAEProblem:
             k = self._p_index.get(key)
             if k is None:
                 close = close_names(str(key), self.p_names)
-                hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+                hint = f"; {did_you_mean(close)}" if close else ""
                 raise ParameterError(f"{self.name} has no parameter {key!r}{hint}",
                                      path=str(key), value=value)
             try:
@@ -372,17 +488,31 @@ class DAEProblem:
         state["_packed_text"] = self._packed.serialize()
         state["_output_names"] = list(self.outputs)
         state["_uid"] = self._uid
+        state["events"] = None
+        if self.events is not None:
+            meta = {k: v for k, v in self.events.__dict__.items()
+                    if not isinstance(v, ca.SX)}
+            state["_events"] = (meta, self._events_packed.serialize())
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         packed = ca.Function.deserialize(state.pop("_packed_text"))
         names = state.pop("_output_names")
         uid = state.pop("_uid")
+        events = state.pop("_events", None)
         self.__dict__.update(state)
         self.t, self.x, self.z, self.p, self.xdot = packed.sx_in()
         self.ode, self.alg, self.initial_equations, out = packed.call(
             [self.t, self.x, self.z, self.p, self.xdot])
         self.outputs = {n: out[i] for i, n in enumerate(names)}
+        if events is not None:
+            meta, text = events
+            f = ca.Function.deserialize(text)
+            flags = f.sx_in()[4]
+            exprs = f.call([self.t, self.x, self.z, self.p, flags])
+            ev = object.__new__(EventData)
+            ev.__dict__.update(meta)
+            self.events = ev.with_expressions([flags, *exprs])
         self._finish()
         self._uid = uid
 

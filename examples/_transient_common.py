@@ -2,8 +2,10 @@
 
 Shared by ``aero_torque_transient.py`` (Figs. 17/18) and ``oscillatory_heating.py``
 (Fig. 19): one self-regulating valve between two pipes, an inlet reservoir whose pressure is
-constant, harmonic or a chirp from a switch-on time (:class:`~acausal.components.srpv.PressureBoundary`
-with the :func:`~acausal.components.srpv.waveform` signal), and the quadratic outlet of the test case.
+constant, harmonic or a chirp from a switch-on time
+(:class:`~acausal.components.srpv.PressureBoundary`
+with the :func:`~acausal.components.srpv.waveform` signal), and the quadratic outlet of the
+test case.
 
 ``source → P1 → valve → P2 → outlet``; the valve's reducers are supplied from P1's last cell
 and its sensing line taps P2's first cell, as in the two-valve test case
@@ -77,7 +79,8 @@ def design_point(p_in: float = P_MEAN, p_target: float = P_TARGET, T_in: float =
 
     The flow is that of the quadratic outlet at ``p_target`` (pipe friction neglected:
     ≈ 1 kPa over 20 m), ``ṁ = ρ(p, T)·A·u_nom·sqrt(p/p_nom)``; the valve's area factor follows
-    from the flow function (:func:`~acausal.components.srpv.laws.valve_mass_flow`) and the angle from
+    from the flow function (:func:`~acausal.components.srpv.laws.valve_mass_flow`) and the angle
+    from
     the monotone characteristic ``f(α)``; the set pressure from
     :func:`~acausal.components.srpv.design_set_pressure` (force balance with the aerodynamic torque,
     times ``aero_scale``, at ``α*`` and the pressure drop ``p_in − p_target``). The valve is
@@ -126,7 +129,8 @@ class RegulatedPipe(Model):
 
     ``source → P1 → valve → P2 → outlet``. The inlet ``source`` is a
     :class:`~acausal.components.srpv.PressureBoundary`: ``p(t) = p0 + p_amp·w(t)`` with the chirp
-    ``w`` of :func:`~acausal.components.srpv.waveform` (``f_start``, ``f_end``, ``t_sweep``, ``t_on``),
+    ``w`` of :func:`~acausal.components.srpv.waveform` (``f_start``, ``f_end``, ``t_sweep``,
+    ``t_on``),
     temperature ``T0``. The valve regulates ``valve.port_b.p`` (P2's first cell) with its
     reducers supplied from P1's last cell. The environment of the actuator is at
     ``valve.actuator.T_amb``.

@@ -2,7 +2,8 @@
 
 A pressure-regulated pipe (:class:`~_transient_common.RegulatedPipe`: inlet reservoir → 20 m
 pipe → SRPV → 20 m pipe → quadratic outlet) is driven by a harmonic inlet pressure of
-increasing frequency (a linear chirp, :func:`~acausal.components.srpv.waveform`) and simulated twice,
+increasing frequency (a linear chirp, :func:`~acausal.components.srpv.waveform`) and simulated
+twice,
 with the aerodynamic torque of the valve disc (``valve.body.aero_scale = 1``) and without it
 (``aero_scale = 0``). Everything else, including the reducer set pressure (designed with the
 torque at the mean inlet pressure), is the same in both runs; each starts at rest in its own

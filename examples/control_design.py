@@ -42,6 +42,11 @@ estimator follows the model's friction with ≈ 1.3 N RMS error on a ±34 N swin
 compensation the valve settles at the set point and the cycle is gone (see
 ``metrics.json`` for the numbers of a run).
 
+The script uses the SRPV library's :class:`~acausal.components.srpv.control.FrictionEstimator`
+and :class:`~acausal.components.srpv.control.FrictionCompensator` and the model-reduction and
+step-response helpers of :mod:`acausal.solvers.lti`; what is here is the workflow itself: the
+system model, the LQG design, the runs, the figures and the report.
+
 Run::
 
     python examples/control_design.py [--out DIR] [--quick]
@@ -72,24 +77,26 @@ if str(HERE) not in sys.path:
 import oscillation_test_case as otc  # noqa: E402
 
 import acausal  # noqa: E402
-from acausal import Model, Parameter, StructuralParameter, Variable, connect, der  # noqa: E402
+from acausal import Model, Parameter, StructuralParameter, Variable, connect  # noqa: E402
 from acausal.components.srpv import (  # noqa: E402
     Pipe,
     PressureBoundary,
     QuadraticOutlet,
     SelfRegulatingValve,
     design_set_pressure,
-    laws,
 )
-from acausal.components.srpv.actuator import _A_L, _A_ROD, _L_ROD, _R_LEVER, stroke_limits  # noqa: E402
-from acausal.components.srpv.medium import Air  # noqa: E402
-from acausal.components.srpv.valve import piston_aero_force  # noqa: E402
-from acausal.connectors import RealInput, RealOutput  # noqa: E402
-from acausal.core import time as t_sym  # noqa: E402
+from acausal.components.srpv.control import FrictionCompensator, FrictionEstimator  # noqa: E402
+from acausal.lang import time as t_sym  # noqa: E402
 from acausal.library import signals  # noqa: E402
 from acausal.math import max as ac_max  # noqa: E402
 from acausal.math import min as ac_min  # noqa: E402
-from acausal.math import pi  # noqa: E402
+from acausal.solvers.lti import (  # noqa: E402
+    band_error,
+    choose_order,
+    pole_list,
+    reduce_model,
+    step_metrics,
+)
 
 # --------------------------------------------------------------------------------------------
 # parameters
@@ -114,9 +121,9 @@ FRICTIONLESS = {f"{PISTON}.fric_scale": 0.0, f"{PISTON}.sigma0": 0.0, f"{PISTON}
 # scaling of the controller's signals: u in 0.1 g/s, pressure in kPa, position in mm
 U_SCALE, P_SCALE, S_SCALE = 1e-4, 1e3, 1e-3
 MARGIN = 1e-6          # eigenvalues with Re λ ≥ −MARGIN are kept by the reduction [1/s]
+#: How :func:`acausal.solvers.lti.reduce_model` scales and splits the linearization.
+REDUCTION = {"u_scale": [U_SCALE], "y_scale": [P_SCALE, S_SCALE], "margin": MARGIN}
 M_FLOW_MAX = 5e-4                      # largest flow of the servo valve [kg/s]
-
-_A_U = _A_L - _A_ROD
 
 
 # --------------------------------------------------------------------------------------------
@@ -163,121 +170,6 @@ class Plant(ValveLine):
     def equations(self):
         yield from super().equations()
         yield connect(self.rate.y, self.valve.m_flow_in)
-
-
-# --------------------------------------------------------------------------------------------
-# linear model and its reduction
-# --------------------------------------------------------------------------------------------
-
-
-def drop_unused_states(sys: Any) -> tuple[Any, list[str]]:
-    """Remove the states that neither another state's derivative nor an output depends on.
-
-    Without friction the LuGre bristle deflection ``z`` is such a state (``ż = v``, and
-    ``σ0 = 0`` removes it from the force): an unobservable integrator that would otherwise
-    pass for a second plant integrator. Returns the smaller system and the dropped names.
-    """
-    import control
-
-    A, B, C, D = sys.A, sys.B, sys.C, sys.D
-    off_diag = A.copy()
-    np.fill_diagonal(off_diag, 0.0)
-    unused = ~(np.any(off_diag != 0.0, axis=0) | np.any(C != 0.0, axis=0))
-    keep = np.nonzero(~unused)[0]
-    names = list(sys.state_labels)
-    red = control.ss(A[np.ix_(keep, keep)], B[keep], C[:, keep], D,
-                     states=[names[i] for i in keep], inputs=sys.input_labels,
-                     outputs=sys.output_labels, name=sys.name)
-    return red, [names[i] for i in np.nonzero(unused)[0]]
-
-
-def scale_system(sys: Any, x_scale: np.ndarray, u_scale: np.ndarray,
-                 y_scale: np.ndarray) -> Any:
-    """The system in scaled signals ``x = Sx·x̃``, ``u = Su·ũ``, ``y = Sy·ỹ`` (same names)."""
-    import control
-
-    sx, su, sy = (np.asarray(v, float) for v in (x_scale, u_scale, y_scale))
-    A = sys.A * sx[None, :] / sx[:, None]
-    B = sys.B * su[None, :] / sx[:, None]
-    C = sys.C * sx[None, :] / sy[:, None]
-    D = sys.D * su[None, :] / sy[:, None]
-    return control.ss(A, B, C, D, states=sys.state_labels, inputs=sys.input_labels,
-                      outputs=sys.output_labels, name=sys.name)
-
-
-def marginal_order(sys: Any, tol: float = MARGIN) -> int:
-    """Number of eigenvalues with ``Re λ ≥ −tol`` (here the integrator of the upper-chamber
-    mass): balanced truncation keeps them and reduces only the stable part."""
-    return int(np.sum(np.linalg.eigvals(sys.A).real >= -tol))
-
-
-@dataclass
-class Reduction:
-    """The linear models of step 4 and how well the reduced one fits."""
-
-    full_order: int
-    dropped_states: list[str]
-    marginal_order: int
-    stable_order: int
-    reduced_order: int
-    integrator_gain: list[float]   # lim s·G(s), s → 0: per output, scaled units per unit u
-    poles_full_max_real: float
-    fit_error: float               # max over frequency of |G − G_r| / max |G| (each output)
-    omega: tuple[float, float]
-
-
-def reduce_model(sys: Any, x_op: np.ndarray, order: int,
-                 omega: tuple[float, float] = (1e-2, 1e2)) -> tuple[Any, Any, Reduction]:
-    """Steps of the low-order model: drop unused states, scale, split, truncate, compare.
-
-    ``sys`` is the linearization with one input (the flow) and the outputs pressure and
-    position. Returns the scaled full model, the reduced model (marginal part first, in
-    the same scaled units: ``u`` in ``U_SCALE``, pressure in ``P_SCALE``, position in
-    ``S_SCALE``) and a :class:`Reduction` summary.
-    """
-    full = sys
-    small, dropped = drop_unused_states(sys)
-    idx = [list(full.state_labels).index(n) for n in small.state_labels]
-    xs = np.maximum(np.abs(np.asarray(x_op, float)[idx]), 1e-2)
-    scaled = scale_system(small, xs, [U_SCALE], [P_SCALE, S_SCALE])
-    import control
-
-    n_marginal = marginal_order(scaled)
-    # python-control (SLICOT ab09nd): the eigenvalues right of -MARGIN are kept as they are,
-    # the stable part is reduced by square-root balanced truncation
-    reduced = control.balred(scaled, n_marginal + order, method="truncate", alpha=-MARGIN)
-    w = np.logspace(np.log10(omega[0]), np.log10(omega[1]), 400)
-    g_full = scaled(1j * w)     # (ny, nu, nw)
-    g_red = reduced(1j * w)
-    err = float(max(np.max(np.abs(g_full[i, 0] - g_red[i, 0])) / np.max(np.abs(g_full[i, 0]))
-                    for i in range(g_full.shape[0])))
-    gain = [float(np.real(1j * 1e-6 * scaled(1j * 1e-6)[i, 0])) for i in range(2)]
-    summary = Reduction(full_order=full.nstates, dropped_states=dropped,
-                        marginal_order=n_marginal, stable_order=scaled.nstates - n_marginal,
-                        reduced_order=reduced.nstates, integrator_gain=gain,
-                        poles_full_max_real=float(np.max(np.linalg.eigvals(scaled.A).real)),
-                        fit_error=err, omega=omega)
-    return scaled, reduced, summary
-
-
-def choose_order(lin: Any, x_op: np.ndarray, max_error: float = 0.1,
-                 band: tuple[float, float] = (1e-2, 10.0), max_order: int = 12) -> int:
-    """Smallest order of the stable part whose frequency response stays within
-    ``max_error`` (relative, pointwise, every output, :func:`band_error`) of the scaled full
-    model over ``band``."""
-    for order in range(1, max_order + 1):
-        scaled, red, _ = reduce_model(lin, x_op, order)
-        if max(band_error(scaled, red, band)) <= max_error:
-            return order
-    return max_order
-
-
-def band_error(a: Any, b: Any, band: tuple[float, float]) -> list[float]:
-    """Largest pointwise relative difference of the frequency responses per output."""
-    w = np.logspace(np.log10(band[0]), np.log10(band[1]), 200)
-    ga, gb = a(1j * w), b(1j * w)
-    return [float(np.max(np.abs(ga[i, 0] - gb[i, 0]) / np.abs(ga[i, 0])))
-            for i in range(ga.shape[0])]
 
 
 # --------------------------------------------------------------------------------------------
@@ -328,14 +220,8 @@ def design_lqg(red: Any, d: LQGDesign) -> tuple[Any, dict]:
     ctrl = control.ss(Ac, Bc, Cc, np.zeros((1, 3)), inputs=["r", "y_p", "y_s"],
                       outputs=["u"], name="lqg")
     info = {"K": K.ravel().tolist(), "L": L.tolist(),
-            "regulator_poles": _pole_list(cl_poles), "estimator_poles": _pole_list(est_poles)}
+            "regulator_poles": pole_list(cl_poles), "estimator_poles": pole_list(est_poles)}
     return ctrl, info
-
-
-def _pole_list(poles: np.ndarray) -> list[list[float]]:
-    """Poles as ``[re, im]`` pairs sorted by real part (for printing and JSON)."""
-    return [[float(p.real), float(p.imag)] for p in sorted(np.asarray(poles, complex),
-                                                           key=lambda p: (p.real, p.imag))]
 
 
 def close_loop(plant: Any, ctrl: Any) -> Any:
@@ -346,146 +232,9 @@ def close_loop(plant: Any, ctrl: Any) -> Any:
     return control.interconnect([P, ctrl], inplist=["r"], outlist=["y_p", "y_s", "u"])
 
 
-def step_metrics(t: np.ndarray, y: np.ndarray, t_step: float, y0: float, y1: float,
-                 band: float = 0.05) -> dict[str, float]:
-    """Overshoot and settling time of a step response from ``y0`` to ``y1`` at ``t_step``.
-
-    Overshoot in % of the step; settling time: from the step until ``y`` stays within
-    ``band`` (5 %) of the step around ``y1``; rise time 10 → 90 %.
-    """
-    sel = t >= t_step
-    ts, ys = t[sel] - t_step, y[sel]
-    h = y1 - y0
-    rel = (ys - y0) / h
-    outside = np.nonzero(np.abs(rel - 1.0) > band)[0]
-    settle = float(ts[outside[-1] + 1]) if outside.size and outside[-1] + 1 < ts.size else (
-        math.nan if outside.size else 0.0)
-    i10 = np.argmax(rel >= 0.1)
-    i90 = np.argmax(rel >= 0.9)
-    return {"overshoot_pct": float(100.0 * max(np.max(rel) - 1.0, 0.0)),
-            "settling_time": settle, "rise_time": float(ts[i90] - ts[i10]),
-            "final_error_pct": float(100.0 * (rel[-1] - 1.0))}
-
-
 # --------------------------------------------------------------------------------------------
-# friction estimator and compensator
+# the controller, friction estimator and compensator in the detailed model
 # --------------------------------------------------------------------------------------------
-
-
-class FrictionEstimator(Model):
-    """Friction force from the piston force balance (the paper's Eq. 3 solved for it).
-
-    Every other term of Eq. 3 is computed from signals a valve can measure: the chamber
-    pressures ``p_l``, ``p_u`` (pressure forces, ambient on the rod end), the line pressures
-    up- and downstream ``p_a``, ``p_b`` and the piston position ``s`` (aerodynamic joint
-    force ``K(α)·|Δp|·D³·dφ/ds`` through the linkage, α and dφ/ds from the closed-form loop
-    closure; end stops), and the filtered acceleration ``â`` of the position (d'Alembert
-    force of the piston and the disc inertia, ``m_eff = m + J·(dφ/ds)²``)::
-
-        F_raw = p_l A_l − p_u A_u − p_amb A_rod + F_joint + F_es − m_eff·â
-        τ dF/dt = F_raw − F,     F_c = F − Fv·v̂
-
-    ``F_c`` is the estimate without the viscous part (``v̂`` from the same filter), the part
-    that causes stiction. The position filter is a critically damped second-order low-pass
-    of bandwidth ``w_f`` (``v̂``, ``â`` are its derivatives).
-
-    Connectors
-        ``p_l``, ``p_u``, ``p_a``, ``p_b`` [Pa], ``s`` [m]: :class:`RealInput`;
-        ``F``, ``F_c`` [N]: :class:`RealOutput`.
-    States
-        ``s_f``, ``v_f`` (position filter), ``F_f`` (output filter).
-    Parameters
-        Geometry and masses as the actuator's (§3); ``tau`` [s] (0.003), ``w_f`` [rad/s] (200),
-        ``Fv`` [N s/m] (200), ``k_es`` [N/m²] (1e9).
-    """
-
-    A_l = Parameter(_A_L, unit="m2")
-    A_rod = Parameter(_A_ROD, unit="m2")
-    p_amb = Parameter(1e5, unit="Pa")
-    D = Parameter(PIPE_DIAMETER, unit="m")
-    r = Parameter(_R_LEVER, unit="m")
-    L = Parameter(_L_ROD, unit="m")
-    m = Parameter(0.5, unit="kg")
-    J = Parameter(4e-4, unit="kg.m2")
-    Fv = Parameter(200.0, unit="N.s/m")
-    k_es = Parameter(1e9, unit="N/m2")
-    s_min = Parameter(stroke_limits()[0], unit="m")
-    s_max = Parameter(stroke_limits()[1], unit="m")
-    tau = Parameter(0.003, unit="s", min=0.0)
-    w_f = Parameter(200.0, unit="rad/s", min=0.0)
-
-    p_l = RealInput()
-    p_u = RealInput()
-    p_a = RealInput()
-    p_b = RealInput()
-    s = RealInput()
-    F = RealOutput()
-    F_c = RealOutput()
-
-    s_f = Variable(unit="m", nominal=0.01, state_select="prefer")
-    v_f = Variable(unit="m/s", nominal=0.01, state_select="prefer")
-    F_f = Variable(unit="N", nominal=10.0, state_select="prefer")
-    F_raw = Variable(unit="N", nominal=10.0, description="unfiltered force balance")
-    F_joint = Variable(unit="N", nominal=10.0, description="aerodynamic force at the piston")
-    ratio = Variable(unit="rad/m", nominal=30.0, description="transmission dφ/ds")
-
-    def equations(self):
-        s = self.s.u
-        alpha_deg = 45.0 - laws.mechanism_phi(s, self.r, self.L) * (180.0 / pi)
-        yield self.ratio == laws.transmission_ratio(s, self.r, self.L)
-        yield self.F_joint == piston_aero_force(alpha_deg, self.p_a.u - self.p_b.u, self.D,
-                                                self.ratio)
-        f_es = self.k_es * (ac_max(self.s_min - s, 0.0) ** 2 - ac_max(s - self.s_max, 0.0) ** 2)
-        f_press = (self.p_l.u * self.A_l - self.p_u.u * (self.A_l - self.A_rod)
-                   - self.p_amb * self.A_rod)
-        yield der(self.s_f) == self.v_f
-        yield der(self.v_f) == self.w_f**2 * (s - self.s_f) - 2.0 * self.w_f * self.v_f
-        m_eff = self.m + self.J * self.ratio**2
-        yield self.F_raw == f_press + self.F_joint + f_es - m_eff * der(self.v_f)
-        yield self.tau * der(self.F_f) == self.F_raw - self.F_f
-        yield self.F.u == self.F_f
-        yield self.F_c.u == self.F_f - self.Fv * self.v_f
-
-    def initial_equations(self):
-        yield self.s_f == self.s.u
-        yield self.v_f == 0.0
-        yield self.F_f == self.F_raw
-
-
-class FrictionCompensator(Model):
-    """Offsets the estimated friction with the upper-chamber pressure: ``p_c → −g·F̂_c/A_u``.
-
-    A first-order filter ``τ dp_c/dt = −g·F̂_c/A_u − p_c`` gives the pressure offset, and the
-    flow that makes it in the upper chamber, ``ṁ_c = C_u·dp_c/dt`` with the isentropic
-    capacitance ``C_u = V_u/(κ R T)``, ``V_u = V0_u + A_u (s_max − s)``, is added to the
-    controller's flow. The gain ``g < 1`` (the loop "estimate → offset → estimate" has the
-    gain ``g`` while the piston sticks); ``g = 0`` switches it off.
-
-    Connectors
-        ``F_c`` [N], ``s`` [m]: :class:`RealInput`; ``m_flow`` [kg/s]: :class:`RealOutput`.
-    States
-        ``p_c`` [Pa] (start 0).
-    Parameters
-        ``g`` [-] (0), ``tau`` [s] (0.005), ``A_u`` [m²], ``V0_u`` [m³] (1.5e-4), ``s_max``
-        [m], ``T`` [K] (293.15).
-    """
-
-    g = Parameter(0.0, unit="1", min=0.0, max=1.0, description="compensation gain")
-    tau = Parameter(0.005, unit="s", min=0.0)
-    A_u = Parameter(_A_U, unit="m2")
-    V0_u = Parameter(1.5e-4, unit="m3")
-    s_max = Parameter(stroke_limits()[1], unit="m")
-    T = Parameter(293.15, unit="K")
-
-    F_c = RealInput()
-    s = RealInput()
-    m_flow = RealOutput()
-    p_c = Variable(start=0.0, fixed=True, unit="Pa", nominal=1e4, state_select="prefer")
-
-    def equations(self):
-        cap = (self.V0_u + self.A_u * (self.s_max - self.s.u)) / (Air.kappa * Air.R * self.T)
-        yield self.tau * der(self.p_c) == -self.g * self.F_c.u / self.A_u - self.p_c
-        yield self.m_flow.u == cap * der(self.p_c)
 
 
 def closed_loop_model(ctrl: Any, x_start: np.ndarray | None = None) -> type[Model]:
@@ -589,11 +338,11 @@ def run_workflow(st: Settings, out: Path | None = None) -> dict:
 
     # 4: linearize and reduce
     lin = acausal.linearize(plant, at=ol, inputs=[INPUT], outputs=[Y_PRESSURE, Y_POSITION])
-    order = st.order or choose_order(lin, ol.x[-1])
-    scaled, reduced, red = reduce_model(lin, ol.x[-1], order)
+    order = st.order or choose_order(lin, ol.x[-1], **REDUCTION)
+    scaled, reduced, red = reduce_model(lin, ol.x[-1], order, **REDUCTION)
     report["reduction"] = asdict(red)
     report["reduction"]["band_error"] = band_error(scaled, reduced, (1e-2, 10.0))
-    report["reduction"]["reduced_poles"] = _pole_list(np.linalg.eigvals(reduced.A))
+    report["reduction"]["reduced_poles"] = pole_list(np.linalg.eigvals(reduced.A))
 
     # 5: LQG with integral action
     design = LQGDesign()

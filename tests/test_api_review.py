@@ -10,8 +10,8 @@ import pytest
 
 import acausal as ac
 from acausal.connectors import RealInput, TranslationalFlange
-from acausal.core import Model, connect
 from acausal.errors import UnknownNameError
+from acausal.lang import Model, connect
 from acausal.library.demos import RLC, MassSpringDamper
 from acausal.library.translational import Mass
 from acausal.solvers import linearize as solvers_linearize

@@ -449,7 +449,7 @@ def test_fast_sx_operators_match_casadi_and_are_restored():
     # own operators for every operand type, and the originals come back afterwards
     import operator
 
-    from acausal.compiler.frontend.flatten import fast_sx_operators
+    from acausal.compiler.frontend.elaborate import fast_sx_operators
 
     x, v = ca.SX.sym("x"), ca.SX.sym("v", 3)
     operands = [x, v, ca.SX(2.5), 3, 1.5, ca.DM(4.0), np.array([1.0, 2.0, 3.0]),

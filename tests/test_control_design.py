@@ -1,8 +1,8 @@
 """The control-design workflow (paper Section 4, Figure 10): examples/control_design.py.
 
-The step-response metric is checked against the analytic second-order response; the
-``--quick`` run against the qualitative results of the workflow (the model reduction itself
-is python-control's ``balred``).
+The ``--quick`` run is checked against the qualitative results of the workflow (the model
+reduction itself is python-control's ``balred``). The step-response metric and the other
+linear-model helpers the workflow uses are tested in ``test_lti.py``.
 """
 
 from __future__ import annotations
@@ -11,24 +11,12 @@ import json
 import sys
 from pathlib import Path
 
-import control
-import numpy as np
 import pandas as pd
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 
 import control_design as cd  # noqa: E402
-
-
-def test_step_metrics_of_a_second_order_response():
-    zeta, wn = 0.5, 2.0
-    t = np.linspace(0.0, 20.0, 20001)
-    y = control.step_response(control.tf([wn**2], [1, 2 * zeta * wn, wn**2]), t).outputs
-    m = cd.step_metrics(t, np.ravel(y), 0.0, 0.0, 1.0)
-    assert m["overshoot_pct"] == pytest.approx(100 * np.exp(-np.pi * zeta / np.sqrt(1 - zeta**2)),
-                                               rel=1e-3)
-    assert 3.0 / (zeta * wn) * 0.8 < m["settling_time"] < 3.0 / (zeta * wn) * 1.2
 
 
 @pytest.fixture(scope="module")

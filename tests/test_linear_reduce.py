@@ -136,6 +136,17 @@ def _names(g, vs):
     return sorted(g.variables[v].name for v in vs)
 
 
+def test_the_pass_returns_a_new_graph_and_leaves_its_input_unchanged():
+    g, flat = _graph(HiddenOffset)
+    before = ([list(r) for r in g.structure.incidence], list(g.structure.eq_names),
+              [str(r) for r in g.residuals], dict(g.kinds))
+    res = reduce_linear(g, flat)
+    assert res.graph is not g and len(res.hidden) == 1
+    assert before == ([list(r) for r in g.structure.incidence], list(g.structure.eq_names),
+                      [str(r) for r in g.residuals], dict(g.kinds))
+    assert res.graph.structure.eq_names[2] != g.structure.eq_names[2]
+
+
 def test_categories_follow_the_derivative_links():
     # x -> der(x) -> der(der(x)); y -> der(y); z algebraic
     var_to_diff = [1, 2, -1, 4, -1, -1]
@@ -147,6 +158,7 @@ def test_hidden_constraint_replaces_an_equation_with_provenance():
     g, flat = _graph(HiddenOffset)
     replaced_origin = g.origins[2]
     res = reduce_linear(g, flat)
+    g = res.graph
     assert len(res.hidden) == 1
     h = res.hidden[0]
     assert h.equation == 2 and _names(g, h.variables) == ["x", "y"]
@@ -191,6 +203,7 @@ def test_cancelled_occurrence_is_dropped():
     g, flat = _graph(CancelledOccurrence)
     assert _names(g, g.structure.incidence[2]) == ["u", "x", "y"]  # structurally
     res = reduce_linear(g, flat)
+    g = res.graph
     assert res.cleaned == [2] and res.hidden == []
     assert _names(g, g.structure.incidence[2]) == ["x", "y"]
     m = ac.compile(CancelledOccurrence)
@@ -205,6 +218,7 @@ def test_cancelled_occurrence_is_dropped():
 def test_floating_capacitor_triangle():
     g, flat = _graph(FloatingTriangle)
     res = reduce_linear(g, flat)
+    g = res.graph
     assert len(res.hidden) == 1
     assert _names(g, res.hidden[0].variables) == ["c1.v", "c2.v", "c3.v"]
     assert sorted(abs(c) for c in res.hidden[0].combination.values()) == [1, 1, 1]
@@ -265,6 +279,7 @@ def test_deterministic():
     for _ in range(3):
         g, flat = _graph(FloatingTriangle)
         res = reduce_linear(g, flat)
+        g = res.graph
         runs.append(([(h.equation, h.combination, h.variables) for h in res.hidden],
                      list(g.structure.eq_names), [list(r) for r in g.structure.incidence]))
     assert runs[0] == runs[1] == runs[2]
@@ -275,6 +290,7 @@ def test_nothing_changes_without_hidden_constraints():
     before = ([list(r) for r in g.structure.incidence], list(g.structure.eq_names),
               [str(r) for r in g.residuals])
     res = reduce_linear(g, flat)
+    g = res.graph
     assert res.hidden == [] and res.cleaned == [] and res.n_core == 0
     # only r.v = r.p.v - r.n.v: the others have parameter coefficients (r.R, c.C)
     assert res.n_linear == 1
@@ -299,6 +315,7 @@ def test_non_smooth_equations_are_not_linear():
     g, flat = _graph(Jump)
     before = [str(r) for r in g.residuals]
     res = reduce_linear(g, flat)  # no error
+    g = res.graph
     assert res.hidden == [] and res.cleaned == [] and res.n_core == 1
     assert [str(r) for r in g.residuals] == before
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from acausal.errors import UnknownNameError
-from acausal.solvers import reference_problems as ex
 from acausal.solvers import linearize, simulate
+from acausal.solvers import reference_problems as ex
 from acausal.solvers.counters import BUILD_COUNTS
 
 

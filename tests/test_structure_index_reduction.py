@@ -5,14 +5,13 @@ from __future__ import annotations
 import pytest
 
 from acausal.compiler.structure.bipartite import Structure
+from acausal.compiler.structure.diagnostics import SingularContext, require_regular
 from acausal.compiler.structure.index_reduction import (
     PantelidesResult,
-    SingularContext,
     StateSelection,
     _pantelides_core,
     dummy_derivatives,
     pantelides,
-    require_regular,
 )
 from acausal.compiler.structure.matching import UNMATCHED, maximum_matching
 from acausal.errors import IndexReductionError, Located, StructurallySingularError

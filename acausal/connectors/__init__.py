@@ -7,7 +7,7 @@ component, as in Modelica.
 
 from __future__ import annotations
 
-from acausal.core import Connector, Flow, Input, Output, Potential, Stream, StructuralParameter
+from acausal.lang import Connector, Flow, Input, Output, Potential, Stream, StructuralParameter
 
 
 class Pin(Connector):

@@ -1,5 +1,13 @@
-"""A small standard library of lumped components (electrical, translational, rotational,
-thermal, signals), written in the acausal language the way a user would write them."""
+"""The standard library: generic lumped components, one home for each.
+
+``electrical``, ``translational``, ``rotational``, ``thermal`` (heat capacity, conductance,
+fixed temperature and heat flow) and ``signals`` (sources, gains, first-order and
+state-space blocks, the limited PID ``LimPID``), written in the acausal language the way a
+user would write them; they import only :mod:`acausal.lang`, :mod:`acausal.connectors`,
+:mod:`acausal.math` and :mod:`acausal.functions`. Domain libraries such as
+:mod:`acausal.components.srpv` use these parts instead of copying them. ``demos`` holds
+small complete models for the docs and the tests.
+"""
 
 from acausal.library import electrical, rotational, signals, thermal, translational
 

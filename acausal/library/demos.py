@@ -1,7 +1,10 @@
-"""Small reference models with known solutions, like Modelica's ``Examples`` packages.
+"""Demo models: small complete models with known solutions, used in the docs and the tests.
 
-One definition of each serves the demo, the README and the tests (which vary start values
-and parameters through overrides, e.g. ``ac.compile(Pendulum, {"vx.start": 0.3})``):
+Each is a whole system built from the library's components (like the models of Modelica's
+``Examples`` packages), not a component to reuse, and not one of the example *scripts* of
+``examples/``. One definition of each serves the demo script ``examples/pendulum_demo.py``,
+the README, ``docs/`` and the tests (which vary start values and parameters through
+overrides, e.g. ``ac.compile(Pendulum, {"vx.start": 0.3})``):
 
 * :class:`Pendulum`: a point mass on a rigid massless rod in Cartesian coordinates, the
   classic index-3 DAE (Pantelides differentiates the constraint twice, 2 states remain);
@@ -14,7 +17,7 @@ and parameters through overrides, e.g. ``ac.compile(Pendulum, {"vx.start": 0.3})
 
 from __future__ import annotations
 
-from acausal.core import Model, Parameter, Variable, connect, der
+from acausal.lang import Model, Parameter, Variable, connect, der
 from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Inductor, Resistor
 from acausal.library.translational import Damper, Fixed, Mass, Spring
 

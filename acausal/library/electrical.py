@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from acausal.connectors import Pin
-from acausal.core import Model, Parameter, Variable, der
+from acausal.lang import Model, Parameter, Variable, der
 from acausal.math import pi, sin
 
 
@@ -69,7 +69,7 @@ class SineVoltage(OnePort):
     offset = Parameter(0.0, unit="V")
 
     def equations(self):
-        from acausal.core import time
+        from acausal.lang import time
 
         yield from super().equations()
         yield self.v == self.offset + self.V * sin(2 * pi * self.f * time)

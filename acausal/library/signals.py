@@ -1,4 +1,4 @@
-"""Signal blocks (after Modelica.Blocks)."""
+"""Signal blocks (after Modelica.Blocks): sources, gains, linear blocks and the limited PID."""
 
 from __future__ import annotations
 
@@ -8,8 +8,10 @@ from typing import Any
 import numpy as np
 
 from acausal.connectors import RealInput, RealOutput
-from acausal.core import Equation, Model, Parameter, StructuralParameter, Variable, der
 from acausal.errors import ParameterError
+from acausal.lang import Equation, Model, Parameter, StructuralParameter, Variable, der
+from acausal.math import max as ac_max
+from acausal.math import min as ac_min
 
 
 class Constant(Model):
@@ -115,3 +117,67 @@ class StateSpace(Model):
                                  "blocks for a static gain", path="StateSpace")
         return cls(nx=A.shape[0], nu=B.shape[1], ny=C.shape[0], A=A, B=B, C=C, D=D,
                    **modifications)
+
+
+class LimPID(Model):
+    """Limited PID controller: filtered derivative, symmetric output limits, anti-windup.
+
+    With ``e = u_s.u − u_m.u``::
+
+        der(x_i) = (e + N_i·(y − v)/k)/T_i                (integral, back-calculation)
+        der(x_d) = (e − x_d)·N_d/T_d                       (derivative filter)
+        v = k·(e + x_i + N_d·(e − x_d)),   y = min(max(v, −y_max), y_max)
+
+    i.e. ``k·(1 + 1/(T_i s) + T_d s/(1 + T_d s/N_d))`` inside the limits (after Modelica's
+    ``LimPID``). ``controller="PI"`` drops the derivative and its state.
+
+    Connectors
+        ``u_s``, ``u_m``: :class:`RealInput` (set point, measurement); ``y``:
+        :class:`RealOutput`.
+    States
+        ``x_i`` (start 0, fixed), and ``x_d`` (PID only; starts at the initial error, so
+        the derivative is zero at t = 0).
+    Parameters
+        ``k`` [output/input] (gain), ``Ti`` [s], ``Td`` [s], ``Nd`` [-] (derivative filter,
+        10), ``Ni`` [-] (anti-windup, 0.9), ``y_max`` (limit, symmetric).
+    Structural parameters
+        ``controller``: ``"PID"`` (default) or ``"PI"``.
+    """
+
+    controller = StructuralParameter("PID", type=str, description="'PID' or 'PI'")
+    k = Parameter(1.0, description="gain")
+    Ti = Parameter(1.0, unit="s", min=0.0, description="integral time")
+    Td = Parameter(0.1, unit="s", min=0.0, description="derivative time")
+    Nd = Parameter(10.0, unit="1", min=0.0, description="derivative filter ratio")
+    Ni = Parameter(0.9, unit="1", min=0.0, description="anti-windup gain")
+    y_max = Parameter(1.0, min=0.0, description="output limit (symmetric)")
+
+    u_s = RealInput()
+    u_m = RealInput()
+    y = RealOutput()
+    x_i = Variable(start=0.0, fixed=True, nominal=1e3, state_select="prefer",
+                   description="integral state (error units)")
+    v = Variable(description="output before the limiter")
+
+    def setup(self) -> None:
+        if self.controller not in ("PID", "PI"):
+            raise ParameterError(f"{self._qual('controller')}: expected 'PID' or 'PI', got "
+                                 f"{self.controller!r}", path=self._qual("controller"),
+                                 value=self.controller)
+        if self.controller == "PID":
+            self.declare("x_d", Variable(start=0.0, nominal=1e3, state_select="prefer",
+                                         description="derivative filter state"))
+
+    def equations(self) -> Iterator[Equation]:
+        e = self.u_s.u - self.u_m.u
+        p_part = e + self.x_i
+        if self.controller == "PID":
+            yield der(self.x_d) == (e - self.x_d) * self.Nd / self.Td
+            p_part = p_part + self.Nd * (e - self.x_d)
+        yield self.v == self.k * p_part
+        yield self.y.u == ac_min(ac_max(self.v, -self.y_max), self.y_max)
+        yield der(self.x_i) == (e + self.Ni * (self.y.u - self.v) / self.k) / self.Ti
+
+    def initial_equations(self) -> Iterator[Equation]:
+        if self.controller == "PID":
+            yield self.x_d == self.u_s.u - self.u_m.u

@@ -1,52 +1,97 @@
-"""Lumped heat transfer (after Modelica.Thermal.HeatTransfer)."""
+"""Lumped heat transfer (after Modelica.Thermal.HeatTransfer).
+
+The one home of the generic thermal parts: heat capacity, conductance and the two
+boundaries. Domain libraries use these classes (the SRPV actuator's thermal network of
+:mod:`acausal.components.srpv.thermal` does) instead of writing their own.
+
+All heat flow rates ``Q_flow`` of :class:`~acausal.connectors.HeatPort` are positive into the
+component.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 from acausal.connectors import HeatPort
-from acausal.core import Model, Parameter, Variable, der
+from acausal.lang import Equation, Model, Parameter, Variable, der
+
+__all__ = ["HeatCapacitor", "ThermalConductor", "FixedTemperature", "FixedHeatFlow"]
 
 
 class HeatCapacitor(Model):
-    """Thermal mass ``C dT/dt = Q_flow``; state T. Parameter C [J/K]."""
+    """Lumped heat capacity at uniform temperature: ``C·dT/dt = Q_flow``.
 
-    C = Parameter(1.0, unit="J/K", min=0.0)
+    Connectors
+        ``port``: :class:`HeatPort` (temperature ``T``, heat flow into the mass).
+    States
+        ``T`` [K] (start 293.15 K, a guess; ``HeatCapacitor(T={"start": ..., "fixed": True})``
+        makes it an initial condition).
+    Parameters
+        ``C`` [J/K]: heat capacity (1).
+    """
+
+    C = Parameter(1.0, unit="J/K", min=0.0, description="heat capacity")
     port = HeatPort()
     T = Variable(unit="K", start=293.15, state_select="prefer")
 
-    def equations(self):
-        yield self.T == self.port.T
+    def equations(self) -> Iterator[Equation]:
+        yield self.port.T == self.T
         yield self.C * der(self.T) == self.port.Q_flow
 
 
 class ThermalConductor(Model):
-    """``Q_flow = G (T_a - T_b)``. Parameter G [W/K]."""
+    """Constant thermal conductance: ``Q_flow = G·(T_a − T_b)`` from ``port_a`` to ``port_b``.
 
-    G = Parameter(1.0, unit="W/K", min=0.0)
+    Connectors
+        ``port_a``, ``port_b``: :class:`HeatPort`.
+    States
+        none.
+    Parameters
+        ``G`` [W/K]: conductance (1).
+    """
+
+    G = Parameter(1.0, unit="W/K", min=0.0, description="thermal conductance")
     port_a = HeatPort()
     port_b = HeatPort()
-    Q_flow = Variable(unit="W")
+    Q_flow = Variable(unit="W", description="heat flow rate from port_a to port_b")
 
-    def equations(self):
+    def equations(self) -> Iterator[Equation]:
         yield self.Q_flow == self.G * (self.port_a.T - self.port_b.T)
         yield self.port_a.Q_flow == self.Q_flow
         yield self.port_b.Q_flow == -self.Q_flow
 
 
 class FixedTemperature(Model):
-    """Boundary at temperature T [K]."""
+    """Boundary at a fixed temperature: any heat flow is absorbed.
 
-    T = Parameter(293.15, unit="K", min=0.0)
+    Connectors
+        ``port``: :class:`HeatPort`.
+    States
+        none.
+    Parameters
+        ``T`` [K]: temperature (293.15).
+    """
+
+    T = Parameter(293.15, unit="K", min=0.0, description="fixed temperature")
     port = HeatPort()
 
-    def equations(self):
+    def equations(self) -> Iterator[Equation]:
         yield self.port.T == self.T
 
 
 class FixedHeatFlow(Model):
-    """Boundary injecting Q_flow [W] into the connected component."""
+    """Heat source with a constant rate ``Q_flow`` into the connected component.
 
-    Q_flow = Parameter(0.0, unit="W")
+    Connectors
+        ``port``: :class:`HeatPort`.
+    States
+        none.
+    Parameters
+        ``Q_flow`` [W]: heat flow rate delivered through ``port`` (out of this source; 0).
+    """
+
+    Q_flow = Parameter(0.0, unit="W", description="heat flow rate delivered")
     port = HeatPort()
 
-    def equations(self):
+    def equations(self) -> Iterator[Equation]:
         yield self.port.Q_flow == -self.Q_flow

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from acausal.connectors import TranslationalFlange as Flange
-from acausal.core import Model, Parameter, Variable, der
+from acausal.lang import Model, Parameter, Variable, der
 
 
 class Mass(Model):

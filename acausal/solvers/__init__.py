@@ -8,6 +8,18 @@ with names and initial conditions) as produced by the compiler's code generator.
   steady state)
 * :func:`linearize` - ``control.StateSpace`` at an operating point
 * :func:`sweep` - many simulations on a process pool or a dask cluster -> DataFrame
+
+Modules: :mod:`~acausal.solvers.simulation` (a package: the Ctrl-C watch, failure
+diagnosis, one runner per backend, the driver), :mod:`~acausal.solvers.initialization`,
+:mod:`~acausal.solvers.linearization`, :mod:`~acausal.solvers.sweeps`,
+:mod:`~acausal.solvers.result`; below them :mod:`~acausal.solvers.problem_functions` (the
+CasADi functions of a problem, built once and cached on it), :mod:`~acausal.solvers.c_build`
+(their C builds for ``codegen=True``) and :mod:`~acausal.solvers.counters` (build counters
+that prove the caching). :mod:`~acausal.solvers.reference_problems` holds small
+hand-written problems with known solutions for tests and benchmarks, and
+:mod:`~acausal.solvers.lti` post-processes linearized models (reduction, scaling, step
+metrics) with python-control. The problem type itself lives in :mod:`acausal.problem`,
+shared with the compiler, which never imports this package.
 """
 
 from acausal.problem import DAEProblem

@@ -1,4 +1,9 @@
-"""C code generation of CasADi functions, compiled once and cached on disk.
+"""C builds of the solvers' CasADi functions (``codegen=True``), compiled once, cached on disk.
+
+Not the compiler's code generation (:mod:`acausal.compiler.backend.codegen` turns a causal
+system into a :class:`~acausal.problem.DAEProblem`): this module takes the CasADi functions
+that :mod:`acausal.solvers.problem_functions` builds from a problem and makes native code
+of them, so that the integrators evaluate the model faster.
 
 ``compile_function(f)`` generates C for `f` together with its Jacobian and first-order
 forward and reverse derivatives (the ``jac_``, ``fwd1_`` and ``adj1_`` functions that

@@ -35,9 +35,8 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import least_squares
 
-from acausal.compiler.structure.matching import augment, maximum_matching
-from acausal.errors import EvaluationError, InitializationError
-from acausal.problem import unknown_name
+from acausal.compiler.structure.matching import augment, dulmage_mendelsohn, maximum_matching
+from acausal.errors import EvaluationError, InitializationError, UnknownNameError
 from acausal.solvers.counters import BUILD_COUNTS
 
 if TYPE_CHECKING:
@@ -81,36 +80,6 @@ class InitializationInfo:
 
 
 # ---------------------------------------------------------------------- structural part
-def _alternating_closure(start_eqs: list[int], adj: list[list[int]],
-                         match_var: list[int]) -> set[int]:
-    """Equations reachable from `start_eqs` by alternating paths (over-determined part)."""
-    seen = set(start_eqs)
-    todo = list(start_eqs)
-    while todo:
-        e = todo.pop()
-        for v in adj[e]:
-            e2 = match_var[v]
-            if e2 >= 0 and e2 not in seen:
-                seen.add(e2)
-                todo.append(e2)
-    return seen
-
-
-def _underdetermined_closure(free_vars: list[int], adj_v: list[list[int]],
-                             match_eq: list[int]) -> set[int]:
-    """Variables reachable from unmatched variables by alternating paths."""
-    seen = set(free_vars)
-    todo = list(free_vars)
-    while todo:
-        v = todo.pop()
-        for e in adj_v[v]:
-            v2 = match_eq[e]
-            if v2 >= 0 and v2 not in seen:
-                seen.add(v2)
-                todo.append(v2)
-    return seen
-
-
 def _is_state_symbol(problem: DAEProblem, name: str) -> int | None:
     where = problem.symbol_of(name)
     return where[1] if where is not None and where[0] == "x" else None
@@ -139,9 +108,9 @@ class _InitSystem:
 
         for name in P.fixed:
             if name not in P.outputs:
-                raise unknown_name(
+                raise UnknownNameError(
                     f"fixed start value for unknown variable {name!r} in {P.name}",
-                    path=P.name, name=name, candidates=list(P.outputs))
+                    path=P.name, name=name, candidates=list(P.outputs), ignore_case=True)
         self.fixed_items = [(n, v) for n, v in P.fixed.items()
                             if not (steady_state and _is_state_symbol(P, n) is not None)]
         nf = len(self.fixed_items)
@@ -182,17 +151,18 @@ class _InitSystem:
         for i in range(nx):
             augment(adj, m + i, match_eq, match_var)
         self.assumed = [i for i in range(nx) if match_eq[m + i] >= 0]
-        free_vars = [v for v in range(self.n) if match_var[v] < 0]
-        over_eqs = [e for e in range(m) if match_eq[e] < 0]
-        adj_v: list[list[int]] = [[] for _ in range(self.n)]
-        for e, vs in enumerate(adj):
-            for v in vs:
-                adj_v[v].append(e)
-        self.undetermined = sorted(_underdetermined_closure(free_vars, adj_v, match_eq))
+        # The compiler's Dulmage-Mendelsohn split, rooted at the unmatched hard conditions
+        # and the unmatched unknowns. The soft conditions are left out of the selection:
+        # every state is matched after the augmentation above, so they add no unknown to
+        # the under-determined part, and an unassumed start value is no over-determination.
+        # Alternating paths still pass through the soft conditions that are matched.
+        dm = dulmage_mendelsohn(adj, self.n, match_eq, match_var, eqs=range(m))
+        free_vars = dm.unmatched_vars
+        over_eqs = dm.unmatched_eqs
+        self.undetermined = dm.underdetermined_vars
         self.free_vars = free_vars
         self.over_eqs = over_eqs
-        self.over_block = sorted(e for e in _alternating_closure(over_eqs, adj, match_var)
-                                 if e < m)
+        self.over_block = [e for e in dm.overdetermined_eqs if e < m]
 
         # --- functions
         soft = (P.x[self.assumed] - self.start[self.assumed]) if self.assumed else ca.SX(0, 1)

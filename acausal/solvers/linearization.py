@@ -20,8 +20,7 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
-from acausal.errors import SolverError
-from acausal.problem import unknown_name
+from acausal.errors import SolverError, UnknownNameError
 from acausal.solvers.counters import BUILD_COUNTS
 from acausal.solvers.initialization import initialize
 from acausal.solvers.problem_functions import get_functions
@@ -87,10 +86,10 @@ def _operating_point(problem: DAEProblem, at: Any, params: Mapping[str, float] |
         elif name == "time":
             t_op = float(value)
         else:
-            raise unknown_name(
+            raise UnknownNameError(
                 f"operating point names {name!r}, which is not a state, algebraic variable "
                 f"or parameter of {P.name}", path=P.name, name=name,
-                candidates=P.x_names + P.z_names + P.p_names)
+                candidates=P.x_names + P.z_names + P.p_names, ignore_case=True)
     if overrides:
         p = p.copy()
         for name, value in overrides.items():
@@ -214,12 +213,13 @@ def linearize(problem: DAEProblem, at: Result | Mapping[str, float] | None = Non
     outputs = tuple(P.x_names if outputs is None else outputs)
     for n in inputs:
         if n not in P._p_index:
-            raise unknown_name(f"input {n!r} is not a parameter of {P.name}", path=P.name,
-                               name=n, candidates=P.p_names)
+            raise UnknownNameError(f"input {n!r} is not a parameter of {P.name}",
+                                   path=P.name, name=n, candidates=P.p_names, ignore_case=True)
     for n in outputs:
         if n not in P.outputs:
-            raise unknown_name(f"output {n!r} is not a variable of {P.name}",
-                               path=P.name, name=n, candidates=list(P.outputs))
+            raise UnknownNameError(f"output {n!r} is not a variable of {P.name}",
+                                   path=P.name, name=n, candidates=list(P.outputs),
+                                   ignore_case=True)
     t_op, x, z, p = _operating_point(P, at, params, t)
     f = _jacobian_function(P, inputs, outputs)
     with np.errstate(all="ignore"):

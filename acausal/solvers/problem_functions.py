@@ -24,7 +24,7 @@ tolerance, which on the scaled states is the per-state tolerance ``atol * scale_
 :func:`~acausal.solvers.simulate`, where the scale is the states' nominal values).
 
 With ``codegen=True`` the SX functions are generated as C, compiled and loaded as
-external functions (see :mod:`acausal.solvers.codegen`); rootfinders, which CasADi cannot
+external functions (see :mod:`acausal.solvers.c_build`); rootfinders, which CasADi cannot
 generate, are then built on top of the compiled residual functions.
 """
 

@@ -1,8 +1,11 @@
-"""Small hand-written :class:`~acausal.solvers.DAEProblem` s with known solutions.
+"""Reference problems: small hand-written :class:`~acausal.problem.DAEProblem` s with known
+solutions.
 
 They are what the compiler's code generator would produce for tiny models, written
 directly in CasADi SX: used by the solver tests and benchmarks, and as reference points for
 checking generated problems. Each docstring gives the analytic solution where there is one.
+They exercise the solvers without the compiler; example models of the language are in
+:mod:`acausal.library.demos` and example scripts in ``examples/``.
 """
 
 from __future__ import annotations

@@ -15,7 +15,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from acausal.errors import UnknownNameError
-from acausal.problem import unknown_name
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -152,9 +151,9 @@ class Result:
         return self._z
 
     def _unknown(self, name: str) -> UnknownNameError:
-        return unknown_name(f"no variable {name!r} in the result of {self.problem.name}",
-                            path=self.problem.name, name=name,
-                            candidates=list(self.problem.outputs))
+        return UnknownNameError(f"no variable {name!r} in the result of {self.problem.name}",
+                                path=self.problem.name, name=name,
+                                candidates=list(self.problem.outputs), ignore_case=True)
 
     def _evaluate(self, name: str) -> np.ndarray:
         cached = self._values.get(name)

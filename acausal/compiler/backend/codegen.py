@@ -13,34 +13,12 @@ import casadi as ca
 import numpy as np
 
 from acausal.compiler.structure.causal import CausalSystem
-from acausal.compiler.symbolic.solve import (
-    LINEAR_CONSTANT,
-    LINEAR_PARAMETER,
-    LINEAR_VARIABLE,
-    invert,
-    solve_linear,
-)
 from acausal.errors import ModelDefinitionError
+from acausal.problem import DAEProblem
 
 
-def _solve(cs: CausalSystem, e: int, v: int) -> ca.SX:
-    g = cs.graph
-    r = g.residuals[e]
-    sym = g.symbols[v]
-    kind = g.kinds.get((e, v))
-    if kind in (LINEAR_CONSTANT, LINEAR_PARAMETER, LINEAR_VARIABLE):
-        return solve_linear(r, sym, g.coef[(e, v)])
-    sol = invert(r, sym)
-    if sol is None:  # pragma: no cover - the solvable relation promised a solution
-        raise ModelDefinitionError(f"internal: equation {g.structure.eq_names[e]} could not be "
-                                   f"solved for {g.variables[v].name}")
-    return sol
-
-
-def generate(cs: CausalSystem):
-    """Build the :class:`~acausal.solvers.problem.DAEProblem` of a causal system."""
-    from acausal.problem import DAEProblem
-
+def generate_problem(cs: CausalSystem) -> DAEProblem:
+    """Build the :class:`~acausal.problem.DAEProblem` of a causal system."""
     g = cs.graph
     s = g.structure
     flat = cs.flat
@@ -55,7 +33,7 @@ def generate(cs: CausalSystem):
         if step.kind == "assign":
             e, v = step.eqs[0], step.vars[0]
             assigned_syms.append(g.symbols[v])
-            assigned_defs.append(_solve(cs, e, v))
+            assigned_defs.append(g.solve_for(e, v))
             continue
         torn = step.torn
         desc = (f"{'linear' if step.linear else 'nonlinear'} system #{k} of size {step.size} "
@@ -66,7 +44,7 @@ def generate(cs: CausalSystem):
             block_of_z[g.variables[v].name] = desc
         for e, v in torn.inner:
             assigned_syms.append(g.symbols[v])
-            assigned_defs.append(_solve(cs, e, v))
+            assigned_defs.append(g.solve_for(e, v))
         for e in torn.residual_eqs:
             alg.append(g.residuals[e])
             o = g.origins[e]

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from acausal.compiler.backend.statistics import _in, compute
-from acausal.compiler.frontend.flatten import _short
+from acausal.compiler.backend.statistics import compute, in_subtree
+from acausal.compiler.frontend.flat import _short
 from acausal.compiler.structure.causal import CausalSystem
 
 
@@ -22,13 +22,13 @@ def report(cs: CausalSystem, component: str = "") -> str:
         out.append("Differentiated equations:")
         for e, n in sorted(cs.pantelides.differentiated.items()):
             o = g.origins[e]
-            if _in(o.component, component):
+            if in_subtree(o.component, component):
                 out.append(f"  {s.eq_names[e]}  ×{n}  ({o.component or '<top>'}, "
                            f"{_short(o.source)})")
     out.append("")
     out.append("Sorted equations (BLT order):")
     for k, step in enumerate(cs.steps):
-        if not all(_in(g.origins[e].component, component) for e in step.eqs):
+        if not all(in_subtree(g.origins[e].component, component) for e in step.eqs):
             continue
         if step.kind == "assign":
             e, v = step.eqs[0], step.vars[0]
@@ -61,7 +61,7 @@ def plot_incidence(cs: CausalSystem, ax: Any = None, component: str = ""):
     eqs, vars_ = [], []
     blocks = []
     for step in cs.steps:
-        if not all(_in(g.origins[e].component, component) for e in step.eqs):
+        if not all(in_subtree(g.origins[e].component, component) for e in step.eqs):
             continue
         start = len(eqs)
         eqs.extend(step.eqs)

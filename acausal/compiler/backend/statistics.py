@@ -20,12 +20,10 @@ from dataclasses import dataclass, field
 from acausal.compiler.structure.causal import CausalSystem
 
 
-def _in_tree(path: str, prefix: str) -> bool:
+def in_subtree(path: str, prefix: str) -> bool:
+    """Whether the component ``path`` is ``prefix`` or inside it (``prefix`` empty: all)."""
     return prefix == "" or path == prefix or path.startswith(prefix + ".") or \
         path.startswith(prefix + "[")
-
-
-_in = _in_tree
 
 
 @dataclass
@@ -72,7 +70,7 @@ class Statistics:
 
         comps = {v.component for v in self._cs.flat.variables} | \
             {p.component for p in self._cs.flat.parameters}
-        if path and not any(_in(c, path) for c in comps):
+        if path and not any(in_subtree(c, path) for c in comps):
             raise UnknownNameError(f"no component {path!r} in {self._cs.flat.name}",
                                    name=path, candidates=sorted(c for c in comps if c))
 
@@ -115,31 +113,31 @@ class Statistics:
 def compute(cs: CausalSystem, path: str = "", exclude: tuple[str, ...] = ()) -> Statistics:
     """Statistics of the causal system ``cs``, restricted to the subtree ``path``."""
 
-    def _in(c: str, p: str) -> bool:  # noqa: F811 - the subtree test with exclusions
-        return _in_tree(c, p) and not any(_in_tree(c, e) for e in exclude)
+    def inside(c: str, p: str) -> bool:  # the subtree test with exclusions
+        return in_subtree(c, p) and not any(in_subtree(c, e) for e in exclude)
 
     g = cs.graph
     s = g.structure
     state_set = set(cs.states)
-    state_names = [g.variables[v].name for v in cs.states if _in(g.variables[v].component, path)]
+    state_names = [g.variables[v].name for v in cs.states if inside(g.variables[v].component, path)]
     tv = 0
     for v in range(s.n_vars):
         var = g.variables[v]
         if v in state_set or var.kind in ("derivative", "instream"):
             continue
-        if _in(var.component, path):
+        if inside(var.component, path):
             tv += 1
     elim = [e for e in cs.reduced.eliminated.values()
-            if _in(e.variable.component, path) and e.variable.kind not in ("derivative",
+            if inside(e.variable.component, path) and e.variable.kind not in ("derivative",
                                                                              "instream")]
     alias = sum(1 for e in elim if e.kind in ("alias", "negated_alias"))
     const = sum(1 for e in elim if e.kind in ("constant", "parameter"))
-    params = sum(1 for p in cs.flat.parameters if _in(p.component, path))
+    params = sum(1 for p in cs.flat.parameters if inside(p.component, path))
     lin, lin_t, nl, nl_t = [], [], [], []
     n_assign = 0
     kinds: dict[str, int] = {}
     for step in cs.steps:
-        if not all(_in(g.origins[e].component, path) for e in step.eqs):
+        if not all(inside(g.origins[e].component, path) for e in step.eqs):
             continue
         if step.kind == "assign":
             n_assign += 1
@@ -154,12 +152,12 @@ def compute(cs: CausalSystem, path: str = "", exclude: tuple[str, ...] = ()) -> 
         else:
             nl.append(step.size)
             nl_t.append(step.size_torn)
-    n_eq = sum(1 for o in g.origins if _in(o.component, path))
+    n_eq = sum(1 for o in g.origins if inside(o.component, path))
     dummies = [g.variables[v].name for v in cs.selection.dummy_derivatives
-               if _in(g.variables[v].component, path)]
+               if inside(g.variables[v].component, path)]
     pres = cs.pantelides
     diffs = {e: n for e, n in (pres.differentiated.items() if pres else ())
-             if _in(g.origins[e].component, path)}
+             if inside(g.origins[e].component, path)}
     index = (1 + max(diffs.values())) if diffs else (pres.index if pres and not path else
                                                       min(pres.index, 1) if pres else 0)
     return Statistics(

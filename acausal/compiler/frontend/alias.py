@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from acausal.compiler.frontend.flatten import FlatEquation, FlatSystem, FlatVariable
+from acausal.compiler.frontend.flat import FlatEquation, FlatSystem, FlatVariable
 from acausal.compiler.symbolic.linear import LinearInfo, analyse, constant_values, sparsity, take
 
 
@@ -167,6 +167,14 @@ class AliasResult:
     @property
     def n_alias(self) -> int:
         return len(self.eliminated)
+
+    def __str__(self) -> str:
+        lines = [f"AliasResult: {len(self.variables)} unknowns, {len(self.equations)} "
+                 f"equations, {self.n_alias} eliminated in {self.rounds} round(s)"]
+        lines += [f"  {name} = {e.expr}" for name, e in list(self.eliminated.items())[:40]]
+        if self.n_alias > 40:
+            lines.append(f"  ... and {self.n_alias - 40} more")
+        return "\n".join(lines)
 
 
 class _SignedUF:

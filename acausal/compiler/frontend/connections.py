@@ -21,8 +21,12 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
-from acausal.core import Component, Connection, Connector, _Context
+from acausal.compiler.frontend.flat import FlatEquation
+from acausal.errors import ModelDefinitionError
 from acausal.functions import smooth_max
+from acausal.lang.components import Component, Connector
+from acausal.lang.operators import inStream
+from acausal.lang.recording import Connection, Recorder, recording
 
 #: Flow below which the stream mixing rule is regularised (kg/s for fluid ports).
 STREAM_FLOW_EPS = 1e-10
@@ -94,10 +98,18 @@ def _all_connectors(top: Component) -> list[Connector]:
     return out
 
 
-def generate(top: Component, ctx: _Context) -> ConnectionResult:
-    """Build every connection-set equation of the instance tree rooted at ``top``."""
-    from acausal.compiler.frontend.flatten import FlatEquation
+def connection_equations(top: Component, recorder: Recorder) -> ConnectionResult:
+    """Build every connection-set equation of the instance tree rooted at ``top``.
 
+    ``recorder`` is the one the tree was elaborated with: its ``connect()`` statements give the
+    sets, and the ``inStream()`` symbols it holds (and those the mixing rule asks for, which
+    are recorded in it) get their defining equations.
+    """
+    with recording(recorder):
+        return _connection_equations(top, recorder)
+
+
+def _connection_equations(top: Component, rec: Recorder) -> ConnectionResult:
     def make(lhs, rhs, component, source, kind, label):
         return FlatEquation(_sx(lhs), _sx(rhs), component or "", source, "", kind, label)
 
@@ -117,7 +129,7 @@ def generate(top: Component, ctx: _Context) -> ConnectionResult:
         uf.add(key)
         return key
 
-    for conn in ctx.connections:
+    for conn in rec.connections:
         uf.union(element(conn.a, conn), element(conn.b, conn))
 
     groups: dict[tuple[str, str], list[tuple[str, str]]] = {}
@@ -190,7 +202,7 @@ def generate(top: Component, ctx: _Context) -> ConnectionResult:
                     if key[1] != "outside":
                         continue
                     for k, sym in enumerate(c._conn_members[name]["symbols"]):
-                        mix = _mix(ctx, s, by_key, name, k, exclude=key)
+                        mix = _mix(rec, s, by_key, name, k, exclude=key)
                         res.equations.append(make(sym, mix, level, src, "stream",
                                                   f"stream {name} out of {c._path}"))
                         count(level, 1)
@@ -198,19 +210,19 @@ def generate(top: Component, ctx: _Context) -> ConnectionResult:
     # inStream definitions; defining one may request another (outside connectors), so iterate
     done: set[str] = set()
     while True:
-        todo = [n for n in ctx.instreams if n not in done]
+        todo = [n for n in rec.instreams if n not in done]
         if not todo:
             break
         for name in todo:
             done.add(name)
-            info = ctx.by_name[name]
+            info = rec.by_name[name]
             conn: Connector = info["connector"]
             member = info["member"]
             k = _element_index(conn, member, name)
             s = inside_set[conn._path]
-            mix = _mix(ctx, s, by_key, member, k, exclude=(conn._path, "inside"))
+            mix = _mix(rec, s, by_key, member, k, exclude=(conn._path, "inside"))
             comp = conn._parent._path if conn._parent is not None else ""
-            res.equations.append(make(ctx.instreams[name], mix, comp, info.get("source", ""),
+            res.equations.append(make(rec.instreams[name], mix, comp, info.get("source", ""),
                                       "instream", f"inStream({name})"))
     return res
 
@@ -223,7 +235,7 @@ def _element_index(conn: Connector, member: str, name: str) -> int:
     return 0
 
 
-def _mix(ctx: _Context, s: list[tuple[str, str]], by_key: dict, member: str, k: int,
+def _mix(rec: Recorder, s: list[tuple[str, str]], by_key: dict, member: str, k: int,
          exclude: tuple[str, str]) -> ca.SX:
     """Mixing rule of Modelica §15.2 for the stream ``member`` (element k) of set ``s``.
 
@@ -232,8 +244,6 @@ def _mix(ctx: _Context, s: list[tuple[str, str]], by_key: dict, member: str, k: 
     ``max(-m_j, 0)``; outside element k contributes ``inStream(h_k)`` weighted by
     ``max(m_k, 0)``.
     """
-    from acausal.core import inStream
-
     sources = [key for key in s if key != exclude]
     if not sources:
         # unconnected: inStream(h) = h_outflow of the same connector
@@ -263,7 +273,6 @@ def _mix(ctx: _Context, s: list[tuple[str, str]], by_key: dict, member: str, k: 
 
 
 def raise_stream_error(c: Connector) -> None:
-    from acausal.errors import ModelDefinitionError
-
+    """Stream connectors need exactly one flow variable to weight the mixing rule."""
     raise ModelDefinitionError(f"connector {c._path} ({type(c).__name__}) has stream variables "
                                "but not exactly one flow variable")

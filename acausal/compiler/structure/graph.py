@@ -1,34 +1,42 @@
 """The bipartite equation/variable graph of a reduced system, built from its expressions.
 
 This is the bridge between the symbolic world (CasADi residuals) and the index-based
-:class:`~acausal.compiler.structure.Structure` used by every structural pass. It owns the
-symbol list aligned with the structure's variables, so passes that add variables (Pantelides)
-get symbols for them, and it records the solvability kind of every edge for the statistics.
+:class:`~acausal.compiler.structure.bipartite.Structure` used by every structural pass. It
+owns the symbol list aligned with the structure's variables, records the solvability kind,
+the coefficient and the coefficient's dependencies of every edge (one linear analysis,
+:func:`acausal.compiler.symbolic.linear.analyse`, read by every later question), and
+implements :class:`~acausal.compiler.structure.interface.SymbolicHooks` for the passes.
+
+A graph is a value: :func:`build_graph` makes one, and a pass that changes equations
+(:func:`~acausal.compiler.structure.linear_reduce.reduce_linear`, index reduction through
+:meth:`SymbolicGraph.differentiator`) returns a new graph and leaves its input as it was.
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
 from acausal.compiler.frontend.alias import AliasResult
-from acausal.compiler.frontend.flatten import FlatEquation, FlatSystem, FlatVariable, _short
+from acausal.compiler.frontend.flat import FlatEquation, FlatSystem, FlatVariable, _short
 from acausal.compiler.structure.bipartite import UNMATCHED, Structure
-from acausal.compiler.structure.index_reduction import SingularContext, check_pantelides_regular
-from acausal.compiler.structure.index_reduction import _fmt as _fmt
+from acausal.compiler.structure.diagnostics import SingularContext, check_pantelides_regular
 from acausal.compiler.symbolic.linear import LinearInfo, analyse, depends, take
 from acausal.compiler.symbolic.solve import (
     INVERTIBLE,
+    LINEAR_CONSTANT,
     LINEAR_PARAMETER,
     LINEAR_VARIABLE,
     invert,
     linear_kinds,
+    solve_linear,
 )
-from acausal.errors import Located
+from acausal.errors import Located, ModelDefinitionError, StructurallySingularError
 
 
 @dataclass
@@ -46,6 +54,116 @@ class SymbolicGraph:
     variable_coefficients: bool = True
     param_zero: object = None
     reduced: AliasResult | None = None   # for the provenance of equations in messages
+    #: unknowns each coefficient depends on, for the edges whose coefficient depends on any
+    coef_deps: dict[tuple[int, int], list[int]] = field(default_factory=dict)
+
+    def copy(self) -> SymbolicGraph:
+        """A graph that can be changed without changing this one (expressions are shared:
+        CasADi expressions are immutable)."""
+        return SymbolicGraph(self.structure.copy(), list(self.symbols), list(self.variables),
+                             list(self.residuals), list(self.origins), dict(self.coef),
+                             dict(self.kinds), self.t, self.variable_coefficients,
+                             self.param_zero, self.reduced, dict(self.coef_deps))
+
+    # -- SymbolicHooks --------------------------------------------------------------------
+
+    def solvability(self, eq: int, var: int) -> str | None:
+        """The solvability kind of ``var`` in ``eq`` (None: not solvable)."""
+        return self.kinds.get((eq, var))
+
+    def coefficient(self, eq: int, var: int) -> float | None:
+        """The constant coefficient of ``var`` in ``eq``, or None if it is not constant."""
+        if self.kinds.get((eq, var)) != LINEAR_CONSTANT:
+            return None
+        return float(self.coef[(eq, var)])
+
+    def solve_for(self, eq: int, var: int) -> ca.SX:
+        """The explicit solution of equation ``eq`` for ``var`` (an edge the solvability rule
+        allows): by its linear coefficient, or by the unique inverse."""
+        r = self.residuals[eq]
+        sym = self.symbols[var]
+        kind = self.kinds.get((eq, var))
+        if kind in (LINEAR_CONSTANT, LINEAR_PARAMETER, LINEAR_VARIABLE):
+            return solve_linear(r, sym, self.coef[(eq, var)])
+        sol = invert(r, sym)
+        if sol is None:  # pragma: no cover - the solvable relation promised a solution
+            raise ModelDefinitionError(f"internal: equation {self.structure.eq_names[eq]} "
+                                       f"could not be solved for {self.variables[var].name}")
+        return sol
+
+    def is_linear_block(self, eqs: Sequence[int], vars_: Sequence[int]) -> bool:
+        """Whether no coefficient of a block variable depends on a block variable (read from
+        the graph's one linear analysis: no further Jacobian)."""
+        block = set(vars_)
+        deps = self.coef_deps
+        for e in eqs:
+            for v in self.structure.incidence[e]:
+                if v in block and any(w in block for w in deps.get((e, v), ())):
+                    return False
+        return True
+
+    def differentiate(self, structure: Structure, eq: int) -> tuple[list[int], list[int]]:
+        """Append the time derivative of equation ``eq`` (chain rule through ``der``) to this
+        graph, under the index ``structure.n_eqs``. Only :meth:`differentiator`'s working copy
+        is given to Pantelides as this hook; see there."""
+        self.structure = structure
+        r = self.residuals[eq]
+        vs = structure.incidence[eq]
+        dvs = [structure.diff_var(v) for v in vs]
+        self._ensure_symbols()
+        dr = ca.jacobian(r, self.t)
+        if vs:
+            dr = dr + ca.jtimes(r, ca.vertcat(*[self.symbols[v] for v in vs]),
+                                ca.vertcat(*[self.symbols[d] for d in dvs]))
+        new_index = len(self.residuals)
+        self.residuals.append(dr)
+        o = self.origins[eq]
+        self.origins.append(FlatEquation(o.lhs, o.rhs, o.component, o.source, o.cls,
+                                         "differentiated", f"der({o.label or 'eq'})"))
+        cand = sorted(set(vs) | set(dvs))
+        U = ca.vertcat(*[self.symbols[v] for v in cand])
+        info = analyse(dr, U, self.t)
+        inc, solv, coefs, kinds, deps = _edges(info, [dr], self.symbols,
+                                               np.array(cand, dtype=np.int64),
+                                               self.variable_coefficients, self.param_zero)
+        for (le, v), c in coefs.items():
+            self.coef[(new_index, v)] = c
+            self.kinds[(new_index, v)] = kinds[(le, v)]
+        for (_, v), d in deps.items():
+            self.coef_deps[(new_index, v)] = d
+        return inc[0], solv[0]
+
+    def differentiator(self) -> SymbolicGraph:
+        """A working copy whose :meth:`differentiate` is Pantelides' hook; after Pantelides,
+        :meth:`with_structure` of it with the extended structure is the index-reduced graph
+        (this graph is left as it was)."""
+        return self.copy()
+
+    def with_structure(self, structure: Structure) -> SymbolicGraph:
+        """A new graph on ``structure`` (which extends this graph's: same first indices),
+        with symbols for the variables a pass added."""
+        g = replace(self, structure=structure)
+        if len(g.symbols) < structure.n_vars:
+            g.symbols, g.variables = list(g.symbols), list(g.variables)
+            g._ensure_symbols()
+        return g
+
+    def _ensure_symbols(self) -> None:
+        """Create symbols (and FlatVariables) for variables added to the structure."""
+        s = self.structure
+        if len(self.symbols) >= s.n_vars:
+            return
+        diff_to_var = s.diff_to_var()
+        while len(self.symbols) < s.n_vars:
+            i = len(self.symbols)
+            name = s.var_names[i]
+            base = diff_to_var[i]
+            parent = self.variables[base] if base != UNMATCHED else None
+            self.symbols.append(ca.SX.sym(name))
+            self.variables.append(FlatVariable(name, self.symbols[-1], "derivative",
+                                               parent.component if parent else "",
+                                               parent.source if parent else "",
+                                               derivative_of=parent.name if parent else None))
 
     def alias_sources(self, eqs: list[int]) -> list[FlatEquation]:
         """The original equations that alias elimination substituted into the equations
@@ -61,6 +179,21 @@ class SymbolicGraph:
                     own.add(id(o))
                     out.append(o)
         return out
+
+    def __str__(self) -> str:
+        s = self.structure
+        n_der = sum(1 for d in s.var_to_diff if d != UNMATCHED)
+        kinds = ", ".join(f"{n} {k}" for k, n in sorted(self.kind_counts().items()))
+        lines = [f"SymbolicGraph: {s.n_eqs} equations, {s.n_vars} variables ({n_der} with a "
+                 f"derivative), {sum(map(len, s.incidence))} occurrences; solvable: "
+                 f"{kinds or 'none'}"]
+        for e in range(min(s.n_eqs, 40)):
+            names = ", ".join(s.var_names[v] + ("*" if v in s.solvable[e] else "")
+                              for v in s.incidence[e])
+            lines.append(f"  {e:4d} {s.eq_names[e]}   [{names}]")
+        if s.n_eqs > 40:
+            lines.append(f"  ... and {s.n_eqs - 40} more")
+        return "\n".join(lines)
 
     def kind_counts(self) -> dict[str, int]:
         """How many (equation, variable) edges are solvable by each rule."""
@@ -109,7 +242,15 @@ def _edges(info: LinearInfo, residuals: list[ca.SX], symbols: list[ca.SX],
     keys = list(zip(row[sk].tolist(), gvar[sk].tolist()))
     kind_of = dict(zip(keys, kinds[sk].tolist()))
     coefs = dict(zip(keys, ca.vertsplit(take(info.coef_vec, sk)) if len(sk) else []))
-    return inc, solv, coefs, kind_of
+    # which unknowns each coefficient depends on (every edge, solvable or not): the block
+    # linearity of the causal plan is read from these
+    deps: dict[tuple[int, int], list[int]] = {}
+    dp = info.dep_indptr
+    dep_var = var_of_col[info.dep_cols].tolist()
+    rl, gvl = row.tolist(), gl
+    for k in np.flatnonzero(np.diff(dp) > 0).tolist():
+        deps[(rl[k], gvl[k])] = dep_var[dp[k]:dp[k + 1]]
+    return inc, solv, coefs, kind_of, deps
 
 
 def parameter_zero_test(p_syms: list[ca.SX], p_values: list[float], t: ca.SX,
@@ -152,81 +293,60 @@ def build_graph(reduced: AliasResult, t: ca.SX, *, variable_coefficients: bool =
     U = ca.vertcat(*symbols) if symbols else ca.SX(0, 1)
     R = reduced.residual_vector()
     info = analyse(R, U, t)
-    inc, solv, coefs, kinds = _edges(info, residuals, symbols, np.arange(len(symbols)),
-                                     variable_coefficients, param_zero)
+    inc, solv, coefs, kinds, deps = _edges(info, residuals, symbols,
+                                           np.arange(len(symbols)), variable_coefficients,
+                                           param_zero)
     eq_names = [_eq_name(o) for o in origins]
     struct = Structure(len(variables), inc, solv, var_to_diff, [UNMATCHED] * len(residuals),
                        names, eq_names)
-    g = SymbolicGraph(struct, symbols, variables, residuals, origins, coefs, kinds, t,
-                      variable_coefficients)
-    g.param_zero = param_zero
-    g.reduced = reduced
-    return g
+    return SymbolicGraph(struct, symbols, variables, residuals, origins, coefs, kinds, t,
+                         variable_coefficients, param_zero, reduced, deps)
 
 
 def _eq_name(o: FlatEquation) -> str:
     return f"{o.lhs} == {o.rhs}"
 
 
-def ensure_symbols(g: SymbolicGraph) -> None:
-    """Create symbols (and FlatVariables) for variables a pass has added to the structure."""
-    s = g.structure
-    diff_to_var = s.diff_to_var()
-    while len(g.symbols) < s.n_vars:
-        i = len(g.symbols)
-        name = s.var_names[i]
-        base = diff_to_var[i]
-        parent = g.variables[base] if base != UNMATCHED else None
-        g.symbols.append(ca.SX.sym(name))
-        g.variables.append(FlatVariable(name, g.symbols[-1], "derivative",
-                                        parent.component if parent else "",
-                                        parent.source if parent else "",
-                                        derivative_of=parent.name if parent else None))
+def located_origin(o: FlatEquation, text: str = "") -> Located:
+    """An equation as the user wrote it (or ``text``), with its component and source line:
+    the one place equation locations are made."""
+    return Located(text or f"{o.lhs} == {o.rhs}", o.component, _short(o.source))
 
 
-def differentiate_equation(g: SymbolicGraph, struct: Structure, eq: int
-                           ) -> tuple[list[int], list[int]]:
-    """Symbolic time derivative of equation ``eq`` (chain rule through ``der``).
-
-    Used as the ``differentiate`` callback of Pantelides: appends the new residual to the
-    graph, so that its index equals the equation index the structure will give it.
-    """
-    g.structure = struct
-    r = g.residuals[eq]
-    vs = struct.incidence[eq]
-    dvs = [struct.diff_var(v) for v in vs]
-    ensure_symbols(g)
-    dr = ca.jacobian(r, g.t)
-    if vs:
-        dr = dr + ca.jtimes(r, ca.vertcat(*[g.symbols[v] for v in vs]),
-                            ca.vertcat(*[g.symbols[d] for d in dvs]))
-    new_index = len(g.residuals)
-    g.residuals.append(dr)
-    o = g.origins[eq]
-    g.origins.append(FlatEquation(o.lhs, o.rhs, o.component, o.source, o.cls,
-                                  "differentiated", f"der({o.label or 'eq'})"))
-    cand = sorted(set(vs) | set(dvs))
-    U = ca.vertcat(*[g.symbols[v] for v in cand])
-    info = analyse(dr, U, g.t)
-    inc, solv, coefs, kinds = _edges(info, [dr], g.symbols, np.array(cand, dtype=np.int64),
-                                     g.variable_coefficients, g.param_zero)
-    for (le, v), c in coefs.items():
-        g.coef[(new_index, v)] = c
-        g.kinds[(new_index, v)] = kinds[(le, v)]
-    return inc[0], solv[0]
-
-
-def _located_eq(g: SymbolicGraph, e: int) -> Located:
+def located_equation(g: SymbolicGraph, e: int) -> Located:
+    """Graph equation ``e`` located (a differentiated one shown as ``der(...)``)."""
     o = g.origins[e]
-    text = g.structure.eq_names[e] if e < len(g.structure.eq_names) else f"{o.lhs} == {o.rhs}"
-    if o.kind == "differentiated" and not text.startswith("der("):
-        text = f"der({text})"
-    return Located(text, o.component, _short(o.source))
+    text = g.structure.eq_names[e] if e < len(g.structure.eq_names) else ""
+    loc = located_origin(o, text)
+    if o.kind == "differentiated" and not loc.name.startswith("der("):
+        loc = Located(f"der({loc.name})", loc.component, loc.source)
+    return loc
 
 
-def _located_var(g: SymbolicGraph, v: int) -> Located:
+def located_variable(g: SymbolicGraph, v: int) -> Located:
+    """Graph variable ``v`` with the component and source line that declared it."""
     var = g.variables[v]
     return Located(var.name, var.component, _short(var.source))
+
+
+def with_origins(exc: StructurallySingularError, g: SymbolicGraph
+                 ) -> StructurallySingularError:
+    """The same error with component paths and source lines for the equations it names
+    (the index-based passes only know equation names)."""
+    index: dict[str, int] = {}
+    for i, name in enumerate(g.structure.eq_names):
+        index.setdefault(name, i)
+    located = []
+    for loc in exc.extra_equations:
+        i = index.get(loc.name)
+        located.append(located_equation(g, i) if i is not None and i < len(g.origins)
+                       else loc)
+    where = "; ".join(f"{loc}" for loc in located[:6])
+    msg = str(exc) + (f"\nEquations involved: {where}" if where else "")
+    return type(exc)(msg, system=exc.system, n_equations=exc.n_equations,
+                     n_unknowns=exc.n_unknowns, extra_equations=located,
+                     underdetermined_variables=exc.underdetermined_variables,
+                     unconnected=exc.unconnected)
 
 
 def singular_context(g: SymbolicGraph, flat: FlatSystem | None = None, **wording: Any
@@ -236,8 +356,7 @@ def singular_context(g: SymbolicGraph, flat: FlatSystem | None = None, **wording
     with ``flat``, the unconnected connectors and the locally unbalanced components (their
     likeliest causes). ``wording`` sets ``system``, ``stage`` or ``counts``."""
     def behind(eqs: list[int]) -> list[Located]:
-        return [Located(f"{o.lhs} == {o.rhs}", o.component, _short(o.source))
-                for o in g.alias_sources(eqs)]
+        return [located_origin(o) for o in g.alias_sources(eqs)]
 
     def unbalanced() -> list[str]:
         bad = [b for b in flat.balance if not b["balanced"] and not b["exempt"]]
@@ -246,7 +365,7 @@ def singular_context(g: SymbolicGraph, flat: FlatSystem | None = None, **wording
                 f"{b['n_unknowns']} unknowns by Modelica's local balance rule."
                 for b in bad[:3]]
 
-    return SingularContext(lambda e: _located_eq(g, e), lambda v: _located_var(g, v),
+    return SingularContext(lambda e: located_equation(g, e), lambda v: located_variable(g, v),
                            behind=behind,
                            unconnected=list(flat.unconnected) if flat is not None else (),
                            notes=unbalanced if flat is not None else None, **wording)

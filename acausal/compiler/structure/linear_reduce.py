@@ -43,15 +43,15 @@ from math import gcd, lcm
 
 import casadi as ca
 
-from acausal.compiler.frontend.flatten import FlatEquation, FlatSystem
+from acausal.compiler.frontend.flat import FlatEquation, FlatSystem
 from acausal.compiler.gc_pause import gc_paused
 from acausal.compiler.structure.bipartite import UNMATCHED
+from acausal.compiler.structure.diagnostics import format_located
 from acausal.compiler.structure.graph import (
     SymbolicGraph,
-    _fmt,
-    _located_eq,
-    _located_var,
     check_structure,
+    located_equation,
+    located_variable,
 )
 from acausal.compiler.symbolic.linear import analyse
 from acausal.compiler.symbolic.solve import LINEAR_CONSTANT
@@ -94,11 +94,13 @@ class HiddenConstraint:
 class LinearReduction:
     """What the pass found (for tests and reports).
 
-    ``n_linear``: constant-coefficient linear equations; ``n_core``: those left after peeling;
-    ``hidden``: the hidden constraints put into the graph; ``cleaned``: equations whose
-    zero-coefficient occurrences were removed.
+    ``graph``: the graph with the hidden constraints in it (the input graph itself when
+    nothing changed; the input is never changed); ``n_linear``: constant-coefficient linear
+    equations; ``n_core``: those left after peeling; ``hidden``: the hidden constraints put
+    into the graph; ``cleaned``: equations whose zero-coefficient occurrences were removed.
     """
 
+    graph: SymbolicGraph | None = None
     n_linear: int = 0
     n_core: int = 0
     hidden: list[HiddenConstraint] = field(default_factory=list)
@@ -122,12 +124,12 @@ def _linear_rows(g: SymbolicGraph) -> tuple[dict[int, list[int]], dict[int, list
     """Constant-coefficient rows (graph index -> variables) and the rows whose occurrences
     are constant except for some that may have an exactly-zero coefficient."""
     s = g.structure
-    kinds = g.kinds
+    kind = g.solvability
     linear: dict[int, list[int]] = {}
     suspect: dict[int, list[int]] = {}
     for e in range(s.n_eqs):
         row, solv = s.incidence[e], s.solvable[e]
-        if any(kinds.get((e, v)) != LINEAR_CONSTANT for v in solv):
+        if any(kind(e, v) != LINEAR_CONSTANT for v in solv):
             continue
         if len(solv) == len(row):
             linear[e] = row
@@ -332,7 +334,8 @@ def _combine(comb: dict[int, Fraction], offsets: dict[int, ca.SX]) -> ca.SX:
 
 @gc_paused
 def reduce_linear(g: SymbolicGraph, flat: FlatSystem) -> LinearReduction:
-    """Find hidden linear constraints and put them into the graph (in place).
+    """Find hidden linear constraints; return them with a new graph that holds them
+    (``result.graph``; ``g`` is left as it was).
 
     Raises
     ------
@@ -345,7 +348,7 @@ def reduce_linear(g: SymbolicGraph, flat: FlatSystem) -> LinearReduction:
     cat = variable_categories(s.var_to_diff)
     linear, suspect = _linear_rows(g)
     cleaned = _clean(g, suspect, linear)
-    result = LinearReduction(n_linear=len(linear), cleaned=sorted(cleaned))
+    result = LinearReduction(graph=g, n_linear=len(linear), cleaned=sorted(cleaned))
     # a constant Jacobian makes a row affine only without jumps (x + floor(x) is not)
     core = [e for e in _peel(linear, cat) if e in cleaned or g.residuals[e].is_smooth()]
     result.n_core = len(core)
@@ -372,6 +375,9 @@ def reduce_linear(g: SymbolicGraph, flat: FlatSystem) -> LinearReduction:
         check_structure(g, flat)
     if zero:
         _raise_dependent(g, flat, elim.comb[zero[0]], linear)
+    if not (replace or cleaned):
+        return result
+    g = result.graph = g.copy()
     _replace_all(g, replace)
     result.hidden = [HiddenConstraint(e, replace[e][1], sorted(replace[e][0]))
                      for e in sorted(replace)]
@@ -385,16 +391,18 @@ def _coef(g: SymbolicGraph, e: int, v: int,
           cleaned: dict[int, tuple[ca.SX, dict[int, float]]]) -> float:
     if e in cleaned:
         return cleaned[e][1][v]
-    return float(g.coef[(e, v)])
+    return g.coefficient(e, v)
 
 
 def _set_row(g: SymbolicGraph, e: int, residual: ca.SX, origin: FlatEquation,
              coefs: dict[int, float]) -> None:
-    """Put a linear constant-coefficient row into the graph and its structure."""
+    """Put a linear constant-coefficient row into ``g`` (the pass's own copy) and its
+    structure."""
     s = g.structure
     for v in s.incidence[e]:
         g.coef.pop((e, v), None)
         g.kinds.pop((e, v), None)
+        g.coef_deps.pop((e, v), None)
     vs = sorted(coefs)
     s.incidence[e] = vs
     s.solvable[e] = list(vs)
@@ -452,7 +460,7 @@ def _raise_dependent(g: SymbolicGraph, flat: FlatSystem, comb: dict[int, Fractio
     cat = variable_categories(s.var_to_diff)
     vars_ = sorted({v for i in eqs for v in linear[i]})
     under = [v for v in vars_ if cat[v] != STATE] or vars_
-    extra: list[Located] = [_located_eq(g, i) for i in eqs]
+    extra: list[Located] = [located_equation(g, i) for i in eqs]
     factors = " + ".join(f"{_num(comb[i])}·[{k + 1}]" for k, i in enumerate(eqs))
     numbered = [Located(f"[{k + 1}] {loc.name}", loc.component, loc.source)
                 for k, loc in enumerate(extra)]
@@ -461,20 +469,20 @@ def _raise_dependent(g: SymbolicGraph, flat: FlatSystem, comb: dict[int, Fractio
                 f"are linearly dependent ({factors} reduces to 0 = 0), so one of them is "
                 "redundant and one equation is missing.")
         lines = [head, "Redundant: one of these equations is a linear combination of the "
-                 "others:", _fmt(numbered, 24),
+                 "others:", format_located(numbered, 24),
                  "Under-determined: they fail to determine one of these variables:",
-                 _fmt([_located_var(g, v) for v in under], 24)]
+                 format_located([located_variable(g, v) for v in under], 24)]
     else:
         head = (f"The model is singular although structurally regular: {len(eqs)} equations "
                 f"are inconsistent ({factors} reduces to 0 = {off}, which is not zero), so "
                 "they contradict each other.")
-        lines = [head, "Conflicting equations:", _fmt(numbered, 24),
+        lines = [head, "Conflicting equations:", format_located(numbered, 24),
                  "They are meant to determine one of these variables:",
-                 _fmt([_located_var(g, v) for v in under], 24)]
+                 format_located([located_variable(g, v) for v in under], 24)]
     raise StructurallySingularError(
         "\n".join(lines), system="model", n_equations=s.n_eqs,
         n_unknowns=sum(1 for v, r in enumerate(s.roots()) if r == v), extra_equations=extra,
-        underdetermined_variables=[_located_var(g, v) for v in under],
+        underdetermined_variables=[located_variable(g, v) for v in under],
         unconnected=list(flat.unconnected))
 
 

@@ -30,7 +30,7 @@ from acausal.components.multibody.frames import (
     resolve1,
 )
 from acausal.connectors import Frame, RotationalFlange, TranslationalFlange
-from acausal.core import Model, Parameter, StructuralParameter, Variable, der
+from acausal.lang import Model, Parameter, StructuralParameter, Variable, der
 
 __all__ = ["Revolute", "Prismatic", "Universal", "Spherical"]
 

@@ -15,8 +15,8 @@ import numpy as np
 
 from acausal.components.multibody.frames import angular_velocity, resolve1
 from acausal.connectors import Frame
-from acausal.core import Eq, Model, Parameter, Variable, der
 from acausal.errors import ModelDefinitionError
+from acausal.lang import Eq, Model, Parameter, Variable, der
 
 __all__ = ["World", "Fixed", "FixedTranslation", "Body", "find_world"]
 

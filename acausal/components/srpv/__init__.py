@@ -19,8 +19,9 @@ sensing, reducers
     :class:`SensingLine`; :class:`PressureReducers` (supply and vent orifice with a pilot
     lag), :class:`ReducerValve`, :class:`PressurePilot`.
 thermal
-    :class:`ThermalMass`, :class:`ThermalConductor`, :class:`FixedTemperature`,
-    :class:`PrescribedHeatFlow`.
+    :class:`ThermalMass` (the library's :class:`~acausal.library.thermal.HeatCapacitor` with
+    the SRPV's defaults); :class:`ThermalConductor`, :class:`FixedTemperature` and
+    :class:`PrescribedHeatFlow` are the generic parts of :mod:`acausal.library.thermal`.
 boundaries
     :class:`GasReservoir`, :class:`PressureBoundary`, :class:`QuadraticOutlet` (gas
     dynamics); :class:`FluidReservoir`, :class:`Ambient`, :class:`MassFlowSource`
@@ -30,13 +31,16 @@ mechanics
     :class:`PrescribedForce`, :class:`PrescribedAngle`.
 actuator
     :class:`Mechanism` (multibody linkage), :class:`Actuator` (partial),
-    :class:`PneumaticActuator`, :class:`ElectroPneumaticActuator`, :class:`PID`, and the
-    valve unit :class:`SelfRegulatingValve` (``body`` + ``actuator``).
+    :class:`PneumaticActuator`, :class:`ElectroPneumaticActuator`, and the valve unit
+    :class:`SelfRegulatingValve` (``body`` + ``actuator``). ``PID`` is the library's limited
+    PID :class:`~acausal.library.signals.LimPID` of the electro-pneumatic actuator, under
+    its former name.
+control
+    :class:`FrictionEstimator` and :class:`FrictionCompensator` (the paper's Section 4).
 """
 
 from acausal.components.srpv.actuator import (
     ACTUATOR_TYPES,
-    PID,
     Actuator,
     AngleOffset,
     ElectroPneumaticActuator,
@@ -59,6 +63,7 @@ from acausal.components.srpv.boundaries import (
 )
 from acausal.components.srpv.chambers import Chamber
 from acausal.components.srpv.connectors import GasPort
+from acausal.components.srpv.control import FrictionCompensator, FrictionEstimator
 from acausal.components.srpv.mechanics import (
     FixedPosition,
     PrescribedAngle,
@@ -83,6 +88,7 @@ from acausal.components.srpv.valve import (
     piston_aero_force,
     shape_deviation,
 )
+from acausal.library.signals import LimPID as PID
 
 __all__ = [
     "Air", "IdealGas", "GasPort", "Pipe", "Valve", "FLOW_CHARACTERISTIC",
@@ -94,5 +100,5 @@ __all__ = [
     "FixedPosition", "PrescribedMotion", "PrescribedForce", "PrescribedAngle",
     "AngleOffset", "Mechanism", "Actuator", "PneumaticActuator", "ElectroPneumaticActuator",
     "PID", "SelfRegulatingValve", "ACTUATOR_TYPES", "stroke_limits", "piston_position",
-    "design_set_pressure",
+    "design_set_pressure", "FrictionEstimator", "FrictionCompensator",
 ]

@@ -15,9 +15,8 @@ Models
 :class:`Actuator` (partial)
     Mechanism, piston, two chambers, sensing line and thermal network.
 :class:`PneumaticActuator`, :class:`ElectroPneumaticActuator`
-    The two ways of controlling the upper-chamber pressure.
-:class:`PID`
-    The controller block of the electro-pneumatic variant.
+    The two ways of controlling the upper-chamber pressure (the electro-pneumatic one with
+    the library's limited PID, :class:`~acausal.library.signals.LimPID`).
 :class:`SelfRegulatingValve`
     The unit of the test case: butterfly :class:`~acausal.components.srpv.valve.Valve` ``body``
     plus ``actuator``.
@@ -57,25 +56,23 @@ from acausal.components.srpv.valve import Valve, piston_aero_force
 from acausal.connectors import (
     FluidPort,
     RealInput,
-    RealOutput,
     RotationalFlange,
     TranslationalFlange,
 )
-from acausal.core import (
+from acausal.errors import ParameterError
+from acausal.lang import (
     Equation,
     Model,
     Parameter,
     StructuralParameter,
-    Variable,
     connect,
-    der,
 )
-from acausal.errors import ParameterError
-from acausal.math import max, min, pi
+from acausal.library.signals import LimPID
+from acausal.math import pi
 
 __all__ = [
     "AngleOffset", "Mechanism", "Actuator", "PneumaticActuator", "ElectroPneumaticActuator",
-    "PID", "SelfRegulatingValve", "ACTUATOR_TYPES", "stroke_limits", "piston_position",
+    "SelfRegulatingValve", "ACTUATOR_TYPES", "stroke_limits", "piston_position",
     "design_set_pressure",
 ]
 
@@ -258,11 +255,11 @@ class Actuator(Model, partial=True):
     ``m_piston``), the lower and the upper :class:`~acausal.components.srpv.chambers.Chamber`
     (Listing 1; the lower one acts on the full bore ``A_l``, the upper one on the annulus
     ``A_u = A_l − A_rod`` because the rod leaves through it and sees ``p_amb``), the
-    :class:`~acausal.components.srpv.sensing.SensingLine` from ``port_sensing`` to the lower chamber,
-    and the thermal network of §2.7: piston and cylinder-wall
-    :class:`~acausal.components.srpv.thermal.ThermalMass` es, fluid ↔ piston conductances ``h·A``
-    per chamber, the position-dependent fluid ↔ wall conductance inside the chambers, and
-    wall ↔ environment ``G_env`` to a fixed ``T_amb``. Friction heat goes into the piston.
+    :class:`~acausal.components.srpv.sensing.SensingLine` from ``port_sensing`` to the lower
+    chamber, and the thermal network of §2.7: piston and cylinder-wall
+    :class:`~acausal.components.srpv.thermal.ThermalMass` es, fluid ↔ piston conductances
+    ``h·A`` per chamber, the position-dependent fluid ↔ wall conductance inside the chambers,
+    and wall ↔ environment ``G_env`` to a fixed ``T_amb``. Friction heat goes into the piston.
 
     A variant adds what feeds the upper chamber: :class:`PneumaticActuator` (two pressure
     reducers with a pilot lag) or :class:`ElectroPneumaticActuator` (an imposed mass flow).
@@ -434,70 +431,6 @@ class PneumaticActuator(Actuator):
         yield connect(self.reducers.vent, self.ambient.port)
 
 
-class PID(Model):
-    """PID controller with a filtered derivative, output limits and anti-windup.
-
-    With ``e = u_s.u − u_m.u``::
-
-        der(x_i) = (e + N_i·(y − v)/k)/T_i                (integral, back-calculation)
-        der(x_d) = (e − x_d)·N_d/T_d                       (derivative filter)
-        v = k·(e + x_i + N_d·(e − x_d)),   y = min(max(v, −y_max), y_max)
-
-    i.e. ``k·(1 + 1/(T_i s) + T_d s/(1 + T_d s/N_d))`` inside the limits (after Modelica's
-    ``LimPID``). ``controller="PI"`` drops the derivative and its state.
-
-    Connectors
-        ``u_s``, ``u_m``: :class:`RealInput` (set point, measurement); ``y``:
-        :class:`RealOutput`.
-    States
-        ``x_i`` (start 0, fixed), and ``x_d`` (PID only; starts at the initial error, so
-        the derivative is zero at t = 0).
-    Parameters
-        ``k`` [output/input] (gain), ``Ti`` [s], ``Td`` [s], ``Nd`` [-] (derivative filter,
-        10), ``Ni`` [-] (anti-windup, 0.9), ``y_max`` (limit, symmetric).
-    Structural parameters
-        ``controller``: ``"PID"`` (default) or ``"PI"``.
-    """
-
-    controller = StructuralParameter("PID", type=str, description="'PID' or 'PI'")
-    k = Parameter(1.0, description="gain")
-    Ti = Parameter(1.0, unit="s", min=0.0, description="integral time")
-    Td = Parameter(0.1, unit="s", min=0.0, description="derivative time")
-    Nd = Parameter(10.0, unit="1", min=0.0, description="derivative filter ratio")
-    Ni = Parameter(0.9, unit="1", min=0.0, description="anti-windup gain")
-    y_max = Parameter(1.0, min=0.0, description="output limit (symmetric)")
-
-    u_s = RealInput()
-    u_m = RealInput()
-    y = RealOutput()
-    x_i = Variable(start=0.0, fixed=True, nominal=1e3, state_select="prefer",
-                   description="integral state (error units)")
-    v = Variable(description="output before the limiter")
-
-    def setup(self) -> None:
-        if self.controller not in ("PID", "PI"):
-            raise ParameterError(f"{self._qual('controller')}: expected 'PID' or 'PI', got "
-                                 f"{self.controller!r}", path=self._qual("controller"),
-                                 value=self.controller)
-        if self.controller == "PID":
-            self.declare("x_d", Variable(start=0.0, nominal=1e3, state_select="prefer",
-                                         description="derivative filter state"))
-
-    def equations(self) -> Iterator[Equation]:
-        e = self.u_s.u - self.u_m.u
-        p_part = e + self.x_i
-        if self.controller == "PID":
-            yield der(self.x_d) == (e - self.x_d) * self.Nd / self.Td
-            p_part = p_part + self.Nd * (e - self.x_d)
-        yield self.v == self.k * p_part
-        yield self.y.u == min(max(self.v, -self.y_max), self.y_max)
-        yield der(self.x_i) == (e + self.Ni * (self.y.u - self.v) / self.k) / self.Ti
-
-    def initial_equations(self) -> Iterator[Equation]:
-        if self.controller == "PID":
-            yield self.x_d == self.u_s.u - self.u_m.u
-
-
 class ElectroPneumaticActuator(Actuator):
     """Actuator in electro-pneumatic mode: an imposed mass flow into the upper chamber (§2.5).
 
@@ -505,10 +438,11 @@ class ElectroPneumaticActuator(Actuator):
     (positive into the chamber, at ``T_supply``; negative rates leave at the chamber
     temperature) comes from
 
-    * ``use_input=False`` (default): a :class:`PID` on the downstream pressure,
-      ``ṁ_u = PID(p_target − port_sensing.p)``. Too high a downstream pressure takes gas out
-      of the upper chamber, so the piston rises and closes the valve. The upper chamber
-      integrates the flow, so even a pure P-law has integral action on ``p_u``.
+    * ``use_input=False`` (default): a :class:`~acausal.library.signals.LimPID` on the
+      downstream pressure, ``ṁ_u = PID(p_target − port_sensing.p)``. Too high a downstream
+      pressure takes gas out of the upper chamber, so the piston rises and closes the valve.
+      The upper chamber integrates the flow, so even a pure P-law has integral action on
+      ``p_u``.
     * ``use_input=True``: the external :class:`RealInput` ``m_flow_in`` [kg/s] (for
       controller design, the paper's Section 4).
 
@@ -545,7 +479,7 @@ class ElectroPneumaticActuator(Actuator):
         if self.use_input:
             self.declare("m_flow_in", RealInput())
         else:
-            self.declare("controller_block", PID(
+            self.declare("controller_block", LimPID(
                 controller=self.controller, k=lambda a: a.k, Ti=lambda a: a.Ti,
                 Td=lambda a: a.Td, y_max=lambda a: a.m_flow_max))
 

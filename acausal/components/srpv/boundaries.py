@@ -24,9 +24,9 @@ from acausal.components.srpv import laws
 from acausal.components.srpv.connectors import GasPort
 from acausal.components.srpv.medium import Air
 from acausal.connectors import FluidPort, RealInput
-from acausal.core import Equation, Model, Parameter, StructuralParameter, time
 from acausal.errors import ParameterError
 from acausal.functions import elementwise
+from acausal.lang import Equation, Model, Parameter, StructuralParameter, time
 from acausal.math import max, min, pi, sin, sqrt
 
 __all__ = [

@@ -10,7 +10,8 @@ from collections.abc import Iterator
 
 from acausal.components.srpv.medium import Air
 from acausal.connectors import FluidPort, HeatPort, TranslationalFlange
-from acausal.core import (
+from acausal.errors import ParameterError
+from acausal.lang import (
     Equation,
     Model,
     Parameter,
@@ -19,7 +20,6 @@ from acausal.core import (
     actualStream,
     der,
 )
-from acausal.errors import ParameterError
 from acausal.math import pi
 
 __all__ = ["Chamber"]

@@ -6,7 +6,7 @@ coupling); the paper's Section 2.2 and Figure 3 (Sielemann's stencil connectors)
 
 from __future__ import annotations
 
-from acausal.core import Connector, Flow, Potential
+from acausal.lang import Connector, Flow, Potential
 
 __all__ = ["GasPort"]
 

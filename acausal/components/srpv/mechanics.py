@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 
 from acausal.connectors import RotationalFlange, TranslationalFlange
-from acausal.core import Equation, Model, Parameter, time
+from acausal.lang import Equation, Model, Parameter, time
 from acausal.math import cos, min, pi, sin
 
 __all__ = ["FixedPosition", "PrescribedMotion", "PrescribedForce", "PrescribedAngle"]

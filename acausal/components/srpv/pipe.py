@@ -17,7 +17,8 @@ from acausal.components.srpv import laws
 from acausal.components.srpv.connectors import GasPort
 from acausal.components.srpv.medium import Air
 from acausal.connectors import FluidPort, HeatPort
-from acausal.core import (
+from acausal.errors import ParameterError
+from acausal.lang import (
     Equation,
     Model,
     Parameter,
@@ -26,7 +27,6 @@ from acausal.core import (
     actualStream,
     der,
 )
-from acausal.errors import ParameterError
 from acausal.math import abs, min, pi
 
 __all__ = ["Pipe", "PORT_TYPES"]

@@ -2,7 +2,7 @@
 
 Reference: the paper's Section 2.3.1 and Equation 3; srpv-physics.md §2.3 (force balance,
 end stops) and §2.6 (LuGre friction, translational). The friction laws are
-:func:`~acausal.components.srpv.laws.lugre_zdot` and :func:`~acausal.components.srpv.laws.lugre_force`.
+:func:`~acausal.components.srpv.lugre_zdot` and :func:`~acausal.components.srpv.lugre_force`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import casadi as ca
 
 from acausal.components.srpv import laws
 from acausal.connectors import HeatPort, TranslationalFlange
-from acausal.core import Equation, Model, Parameter, Variable, der
+from acausal.lang import Equation, Model, Parameter, Variable, der
 from acausal.math import max
 
 __all__ = ["Piston"]

@@ -16,7 +16,8 @@ from collections.abc import Iterator
 from acausal.components.srpv import laws
 from acausal.components.srpv.medium import Air
 from acausal.connectors import FluidPort, RealInput, RealOutput
-from acausal.core import (
+from acausal.errors import ParameterError
+from acausal.lang import (
     Equation,
     Model,
     Parameter,
@@ -26,7 +27,6 @@ from acausal.core import (
     der,
     inStream,
 )
-from acausal.errors import ParameterError
 
 __all__ = ["ReducerValve", "PressurePilot", "PressureReducers", "REDUCER_MODES"]
 

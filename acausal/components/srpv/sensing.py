@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from acausal.components.srpv import laws
 from acausal.components.srpv.medium import Air
 from acausal.connectors import FluidPort
-from acausal.core import Equation, Model, Parameter, Variable, inStream
+from acausal.lang import Equation, Model, Parameter, Variable, inStream
 
 __all__ = ["SensingLine"]
 

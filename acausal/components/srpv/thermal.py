@@ -5,94 +5,45 @@ conductances fluid ↔ piston and wall ↔ environment, fixed-temperature enviro
 paper's Section 2.3.3 and Figure 6. The position-dependent fluid ↔ wall conductance is part
 of :class:`~acausal.components.srpv.chambers.Chamber` (its ``wall`` port).
 
+The parts are the generic ones of :mod:`acausal.library.thermal`, re-exported under the
+names the SRPV models use:
+
+* :class:`ThermalMass`: :class:`~acausal.library.thermal.HeatCapacitor` with the SRPV's
+  defaults (the only SRPV-specific part here);
+* :class:`ThermalConductor`, :class:`FixedTemperature`: the library's classes (§2.7:
+  fluid ↔ piston ``h·A_p``, wall ↔ environment ``G_env`` = 1 W/K; the environment at
+  ``T_amb`` = 293.15 K, the paper's Fig. 19: 370 K);
+* :data:`PrescribedHeatFlow`: the library's constant source
+  :class:`~acausal.library.thermal.FixedHeatFlow` (a parameter ``Q_flow``, not a signal).
+
 All heat flow rates ``Q_flow`` of :class:`~acausal.connectors.HeatPort` are positive into the
 component.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
-from acausal.connectors import HeatPort
-from acausal.core import Equation, Model, Parameter, Variable, der
+from acausal.lang import Parameter, Variable
+from acausal.library.thermal import FixedHeatFlow, FixedTemperature, HeatCapacitor, ThermalConductor
 
 __all__ = ["ThermalMass", "ThermalConductor", "FixedTemperature", "PrescribedHeatFlow"]
 
 
-class ThermalMass(Model):
-    """Lumped heat capacity at uniform temperature: ``C·dT/dt = Q_flow``.
+class ThermalMass(HeatCapacitor):
+    """Thermal mass of the actuator: a :class:`~acausal.library.thermal.HeatCapacitor`
+    (``C·dT/dt = Q_flow``) whose start temperature is an initial condition.
 
     Connectors
         ``port``: :class:`HeatPort` (temperature ``T``, heat flow into the mass).
     States
-        ``T`` [K] (start 293.15 K, fixed; change with ``ThermalMass(T=...)``).
+        ``T`` [K] (start 293.15 K, fixed; change with ``ThermalMass(T=...)``; nominal 300 K).
     Parameters
-        ``C`` [J/K]: heat capacity (§3: 1000 J/K cylinder wall, 250 J/K piston).
+        ``C`` [J/K]: heat capacity (§3: 1000 J/K cylinder wall, the default; 250 J/K piston).
     """
 
     C = Parameter(1000.0, unit="J/K", min=0.0, description="heat capacity")
-    port = HeatPort()
     T = Variable(start=293.15, fixed=True, unit="K", nominal=300.0, state_select="prefer")
 
-    def equations(self) -> Iterator[Equation]:
-        yield self.port.T == self.T
-        yield self.C * der(self.T) == self.port.Q_flow
 
-
-class ThermalConductor(Model):
-    """Constant thermal conductance: ``Q_flow = G·(T_a − T_b)`` from ``port_a`` to ``port_b``.
-
-    Connectors
-        ``port_a``, ``port_b``: :class:`HeatPort`.
-    States
-        none.
-    Parameters
-        ``G`` [W/K]: conductance (§2.7: fluid ↔ piston ``h·A_p``; wall ↔ environment
-        ``G_env`` = 1 W/K).
-    """
-
-    G = Parameter(1.0, unit="W/K", min=0.0, description="thermal conductance")
-    port_a = HeatPort()
-    port_b = HeatPort()
-    Q_flow = Variable(unit="W", description="heat flow rate from port_a to port_b")
-
-    def equations(self) -> Iterator[Equation]:
-        yield self.Q_flow == self.G * (self.port_a.T - self.port_b.T)
-        yield self.port_a.Q_flow == self.Q_flow
-        yield self.port_b.Q_flow == -self.Q_flow
-
-
-class FixedTemperature(Model):
-    """Boundary at a fixed temperature (the environment of §2.7).
-
-    Connectors
-        ``port``: :class:`HeatPort`; any heat flow is absorbed.
-    States
-        none.
-    Parameters
-        ``T`` [K]: temperature (§3: ``T_amb`` = 293.15 K; the paper's Fig. 19: 370 K).
-    """
-
-    T = Parameter(293.15, unit="K", min=0.0, description="fixed temperature")
-    port = HeatPort()
-
-    def equations(self) -> Iterator[Equation]:
-        yield self.port.T == self.T
-
-
-class PrescribedHeatFlow(Model):
-    """Heat source with a constant rate ``Q_flow`` into the connected component.
-
-    Connectors
-        ``port``: :class:`HeatPort`.
-    States
-        none.
-    Parameters
-        ``Q_flow`` [W]: heat flow rate delivered through ``port`` (out of this source).
-    """
-
-    Q_flow = Parameter(0.0, unit="W", description="heat flow rate delivered")
-    port = HeatPort()
-
-    def equations(self) -> Iterator[Equation]:
-        yield self.port.Q_flow == -self.Q_flow
+#: Constant heat source: the library's ``FixedHeatFlow`` (Modelica's name for a constant rate)
+#: under the SRPV library's name.
+PrescribedHeatFlow = FixedHeatFlow

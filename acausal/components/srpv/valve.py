@@ -17,8 +17,8 @@ from acausal.components.srpv import laws
 from acausal.components.srpv.connectors import GasPort
 from acausal.components.srpv.medium import Air
 from acausal.connectors import RotationalFlange
-from acausal.core import Equation, Model, Parameter, Variable
 from acausal.functions import spline
+from acausal.lang import Equation, Model, Parameter, Variable
 from acausal.math import Expr, abs, if_else, pi, sin
 
 __all__ = ["Valve", "FLOW_CHARACTERISTIC", "TORQUE_COEFFICIENT", "shape_deviation",

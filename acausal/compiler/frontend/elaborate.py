@@ -1,0 +1,697 @@
+"""Elaboration: from a model template to an instance tree with symbols and equations.
+
+A model written in :mod:`acausal.lang` is a class; ``Valve(D=0.1)`` is a *template* that only
+records modifications. Elaboration is the compiler's first pass:
+
+1. :func:`instantiate` (through :func:`elaborate`, recursively) creates the *instance tree*:
+   one elaborated instance per component and connector, each with its dotted path, one CasADi
+   symbol per scalar parameter and variable, the modifications resolved (an outer
+   modification wins over an inner one, ``lambda parent: ...`` bindings are evaluated on the
+   parent), structural parameters set before ``setup()`` runs;
+2. :func:`collect_equations` runs every model's ``equations()`` and ``initial_equations()``
+   and turns what they return or yield into scalar :class:`RawEquation` records with the
+   component path, class and source line that produced each.
+
+:func:`elaborate_model` does both and returns an :class:`Elaboration`. All symbols and the
+``der()``/``inStream()``/``connect()`` records go to one :class:`~acausal.lang.Recorder`,
+which is active (:func:`~acausal.lang.recording`) while the user's code runs.
+
+While models are elaborated, CasADi's ``SX`` arithmetic takes a fast path
+(:func:`fast_sx_operators`); it is installed for the duration of an elaboration only.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import inspect
+import numbers
+import threading
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from acausal.errors import (
+    ModelDefinitionError,
+    ParameterError,
+    PartialModelError,
+    UnknownNameError,
+)
+from acausal.lang.components import Component, ComponentArray, Connector, Model
+from acausal.lang.declarations import (
+    ArrayDecl,
+    Constant,
+    Equation,
+    Parameter,
+    StructuralParameter,
+    Variable,
+)
+from acausal.lang.recording import Connection, Recorder, recording
+
+_MISSING = object()
+
+
+# --------------------------------------------------------------------------------------
+# Fast CasADi operators, installed while models are elaborated
+# --------------------------------------------------------------------------------------
+
+_BINARY = {"__add__": (ca.OP_ADD, False), "__radd__": (ca.OP_ADD, True),
+           "__sub__": (ca.OP_SUB, False), "__rsub__": (ca.OP_SUB, True),
+           "__mul__": (ca.OP_MUL, False), "__rmul__": (ca.OP_MUL, True),
+           "__truediv__": (ca.OP_DIV, False), "__rtruediv__": (ca.OP_DIV, True),
+           "__eq__": (ca.OP_EQ, False)}
+_FAST_OPERANDS = {ca.SX, float, int}
+
+
+class _FastOperators:
+    """How many elaborations use the fast operators now, and the operators they replaced."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.depth = 0
+        self.saved: dict[str, Any] = {}
+
+
+_fast = _FastOperators()
+
+
+def _fast_method(name: str, op: int, swap: bool) -> Any:
+    """``SX.<name>`` that calls ``SX.binary(op, ...)`` for SX/float/int operands."""
+    original = getattr(ca.SX, name)
+    binary = ca.SX.binary
+
+    def method(self: ca.SX, other: Any) -> Any:
+        if type(other) in _FAST_OPERANDS:
+            return binary(op, other, self) if swap else binary(op, self, other)
+        return original(self, other)
+
+    method.__name__ = name
+    return method
+
+
+@contextlib.contextmanager
+def fast_sx_operators() -> Iterator[None]:
+    """Route the arithmetic operators of ``casadi.SX`` straight to ``SX.binary`` while models
+    are elaborated.
+
+    SWIG's overload resolution makes ``a + b`` or ``a == b`` on two SX cost about 30 µs, six
+    times the operation itself; the equations of a large model are built from hundreds of
+    thousands of them. Only SX, float and int operands take the direct route (the same
+    C++ operation, with the same results and errors); everything else goes to CasADi's own
+    operator.
+
+    Scope: the operators are class attributes of ``casadi.SX``, so while they are installed
+    every thread sees them (with the same results). They are installed when the first
+    elaboration enters this context and the originals are restored when the last one leaves;
+    nothing is installed at import. Re-entrant, and thread-safe: a lock guards the count of
+    elaborations inside, so that two threads elaborating at once neither install the fast
+    operators twice (saving the fast ones as "originals") nor restore them while the other is
+    still inside.
+    """
+    with _fast.lock:
+        if _fast.depth == 0:
+            _fast.saved = {}
+            for name, (op, swap) in _BINARY.items():
+                _fast.saved[name] = ca.SX.__dict__.get(name)  # None: inherited from a base
+                setattr(ca.SX, name, _fast_method(name, op, swap))
+        _fast.depth += 1
+    try:
+        yield
+    finally:
+        with _fast.lock:
+            _fast.depth -= 1
+            if _fast.depth == 0:
+                for name, method in _fast.saved.items():
+                    if method is None:
+                        delattr(ca.SX, name)
+                    else:
+                        setattr(ca.SX, name, method)
+                _fast.saved = {}
+
+
+# --------------------------------------------------------------------------------------
+# Instantiation and modifications
+# --------------------------------------------------------------------------------------
+
+
+def elaborate(template: Component, path: str, parent: Component | None, recorder: Recorder,
+              outer_mods: dict[str, Any]) -> Component:
+    """The elaborated instance of ``template`` at ``path`` below ``parent``.
+
+    Creates a new instance of the template's class (the template itself is not changed, so
+    one template can be elaborated several times), applies the template's modifications and
+    ``outer_mods`` on top of them, and creates its members (symbols registered in
+    ``recorder``) and, recursively, its sub-components and connectors.
+    """
+    inst = object.__new__(type(template))
+    inst.__dict__["_modifications"] = {}
+    inst._elaborated = True
+    inst._path = path
+    inst._parent = parent
+    inst._order = template._order
+    inst._source = template._source
+    inst._children = []
+    inst._conn_members = {}
+    inst._own_vars = []
+    # dict modifications are expanded to dotted paths first, so that an outer
+    # modification of ``a.b.k`` wins over an inner ``a=Mid(b={"k": ...})``
+    mods = _expand_mods(template._modifications)
+    mods.update(_expand_mods(outer_mods))  # modifications from outside win
+    _elaborate_members(inst, recorder, mods)
+    return inst
+
+
+def _split_mods(inst: Component, mods: dict[str, Any]) -> tuple[dict[str, Any], dict[str, dict]]:
+    """Split dotted modifications into those of ``inst``'s own members (``local``) and those
+    of its sub-components (``nested``, by the sub-component's name)."""
+    local: dict[str, Any] = {}
+    nested: dict[str, dict[str, Any]] = {}
+    for key, value in mods.items():
+        if not isinstance(key, str) or not key:
+            raise ParameterError(f"modification key {key!r} in {inst._path or '<top>'} "
+                                 "must be a non-empty string", path=str(key))
+        head, _, rest = key.partition(".")
+        if rest:
+            nested.setdefault(head, {})[rest] = value
+        else:
+            local[head] = value
+    return local, nested
+
+
+def _elaborate_members(inst: Component, rec: Recorder, mods: dict[str, Any]) -> None:
+    """Create the members of ``inst`` in declaration order: replaced plain attributes and
+    structural parameters first, then ``setup()``, parameters and constants, variables, and
+    sub-components; a modification that names nothing is an error."""
+    cls = type(inst)
+    local, nested = _split_mods(inst, mods)
+    decls = dict(cls._declarations)
+    used: set[str] = set()
+    # plain (non-declaration) class attributes may be replaced, e.g. a medium object
+    for key in list(local):
+        if key in decls:
+            continue
+        attr = inspect.getattr_static(cls, key, _MISSING)
+        if attr is _MISSING or inspect.isfunction(attr) or isinstance(
+                attr, (property, staticmethod, classmethod)):
+            continue
+        inst.__dict__[key] = _resolve_binding(inst, local[key])
+        used.add(key)
+    # structural parameters first: they may size arrays
+    for name, d in decls.items():
+        if isinstance(d, StructuralParameter):
+            value = local.get(name, d.default)
+            if name in local:
+                used.add(name)
+                value = _resolve_binding(inst, value)
+            if d.type is not None and not isinstance(value, d.type):
+                raise ParameterError(
+                    f"{inst._qual(name)}: expected {d.type.__name__}, got {value!r}",
+                    path=inst._qual(name), value=value)
+            inst.__dict__[name] = value
+    inst.setup()
+    decls.update({k: v for k, v in inst.__dict__.get("_extra_decls", {}).items()})
+    ordered = sorted(decls.items(), key=lambda kv: kv[1]._order)
+    phase = {Parameter: 0, Constant: 0, Variable: 1}
+    ordered.sort(key=lambda kv: next((p for t, p in phase.items() if isinstance(kv[1], t)), 2))
+    for name, d in ordered:
+        if isinstance(d, StructuralParameter):
+            continue
+        if isinstance(d, Parameter):
+            _make_parameter(inst, rec, name, d, local, used)
+        elif isinstance(d, Constant):
+            if name in local:
+                raise ParameterError(f"{inst._qual(name)} is a Constant and cannot be "
+                                     "modified", path=inst._qual(name))
+            inst.__dict__[name] = d.value
+        elif isinstance(d, Variable):
+            _make_variable(inst, rec, name, d, local, used, nested)
+        elif isinstance(d, (Component, ArrayDecl)):
+            _make_child(inst, rec, name, d, local, nested, used)
+    unknown = [k for k in local if k not in used]
+    unknown += [k for k in nested if k not in used]
+    if unknown:
+        key = unknown[0]
+        full = inst._qual(key)
+        raise UnknownNameError(
+            f"modification {full!r}: {type(inst).__name__} {inst._path or '<top>'!r} has "
+            f"no parameter, variable or component {key!r}", path=full, name=key,
+            candidates=list(decls))
+
+
+def _resolve_binding(inst: Component, value: Any) -> Any:
+    """A plain function or lambda as a modification is evaluated on the parent instance,
+    so that ``Piston(m=lambda parent: parent.m_piston)`` binds to the parent's parameter."""
+    if inspect.isfunction(value) or inspect.ismethod(value):
+        return value(inst._parent)
+    return value
+
+
+def _make_parameter(inst: Component, rec: Recorder, name: str, d: Parameter, local: dict,
+                    used: set[str]) -> None:
+    """Create the parameter ``name`` of ``inst``: one symbol per element with its checked
+    value, or a binding to an expression of other parameters."""
+    full = inst._qual(name)
+    value = d.default
+    if name in local:
+        used.add(name)
+        value = _resolve_binding(inst, local[name])
+    if value is None:
+        raise ParameterError(f"parameter {full} has no value: give a default or set it "
+                             f"({type(inst).__name__}({name}=...))", path=full)
+    if isinstance(value, ca.SX):
+        # binding to an expression of other parameters (e.g. the parent's)
+        if value.shape != ((1, 1) if d.shape == () else
+                           (d.shape + (1,))[:2]):
+            raise ParameterError(f"parameter {full}: bound expression has shape "
+                                 f"{value.shape}, expected {d.shape or 'scalar'}", path=full)
+        inst.__dict__[name] = value
+        rec.register(full, value, {"role": "bound_parameter", "component": inst._path,
+                                   "decl": d, "name": full, "binding": value})
+        return
+    arr = _check_param_value(full, value, d)
+    if d.shape == ():
+        sym = ca.SX.sym(full)
+        rec.register(full, sym, {"role": "parameter", "component": inst._path, "decl": d,
+                                 "value": float(arr), "name": full, "source": d._source})
+        inst.__dict__[name] = sym
+        return
+    syms = []
+    for ename, idx in _element_names(full, d.shape):
+        s = ca.SX.sym(ename)
+        rec.register(ename, s, {"role": "parameter", "component": inst._path, "decl": d,
+                                "value": float(arr[idx]), "name": ename,
+                                "source": d._source})
+        syms.append(s)
+    inst.__dict__[name] = _assemble(syms, d.shape)
+
+
+def _make_variable(inst: Component, rec: Recorder, name: str, d: Variable, local: dict,
+                   used: set[str], nested: dict | None = None) -> None:
+    """Create the variable ``name`` of ``inst`` (one symbol per element) with its
+    modified attributes; a connector's variables become its connection members."""
+    full = inst._qual(name)
+    if nested and name in nested:
+        used.add(name)
+        with _modifying(full):
+            d = d.copy_with(**{k: _resolve_binding(inst, v)
+                               for k, v in nested[name].items()})
+    if name in local:
+        used.add(name)
+        m = _resolve_binding(inst, local[name])
+        with _modifying(full):
+            if isinstance(m, dict):
+                d = d.copy_with(**m)
+            elif isinstance(m, Variable):
+                d = m
+            else:
+                d = d.copy_with(start=m)
+    syms = []
+    for ename, idx in _element_names(full, d.shape):
+        s = ca.SX.sym(ename)
+        try:
+            start = _broadcast(d.start, d.shape, idx)
+        except ModelDefinitionError as exc:
+            raise ModelDefinitionError(f"start value of {full}: {exc}") from None
+        if start is not None and not isinstance(start, (ca.SX,)):
+            try:
+                start = float(start)
+            except (TypeError, ValueError) as exc:
+                raise ParameterError(f"{ename}: start value {start!r} is not a number",
+                                     path=ename, value=start) from exc
+        info = {"role": "variable", "kind": d.kind, "component": inst._path, "decl": d,
+                "name": ename, "start": start, "source": d._source, "member": name,
+                "connector": inst if isinstance(inst, Connector) else None}
+        rec.register(ename, s, info)
+        syms.append(s)
+        if isinstance(inst, Connector):
+            inst._conn_members.setdefault(name, {"decl": d, "symbols": []})
+            inst._conn_members[name]["symbols"].append(s)
+        else:
+            inst._own_vars.append(ename)
+    inst.__dict__[name] = _assemble(syms, d.shape)
+
+
+def _make_child(inst: Component, rec: Recorder, name: str, d: Any, local: dict, nested: dict,
+                used: set[str]) -> None:
+    """Elaborate the sub-component (or array of them) ``name`` of ``inst`` with the
+    modifications addressed to it; a component given as modification redeclares it."""
+    full = inst._qual(name)
+    child_mods = dict(nested.get(name, {}))
+    if name in nested:
+        used.add(name)
+    if name in local:
+        used.add(name)
+        v = local[name]
+        if isinstance(v, dict):
+            child_mods.update(v)
+        elif isinstance(v, Component) and not v._elaborated:
+            d = v  # redeclaration with another template
+        else:
+            raise ParameterError(f"modification of component {full} must be a dict of "
+                                 f"modifications or a component, got {v!r}", path=full)
+    if isinstance(d, ArrayDecl):
+        size = d.size
+        if isinstance(size, str):
+            if size not in inst.__dict__:
+                raise ModelDefinitionError(f"{full}: array size {size!r} is not a "
+                                           f"structural parameter of {type(inst).__name__}")
+            size = inst.__dict__[size]
+        if not isinstance(size, numbers.Integral) or size < 0:
+            raise ParameterError(f"{full}: array size must be a non-negative integer, "
+                                 f"got {size!r}", path=full)
+        # "ports.p" modifies every element, "ports[1].p" one of them
+        elems = []
+        for i in range(int(size)):
+            emods = dict(child_mods)
+            key = f"{name}[{i}]"
+            if key in nested:
+                emods.update(nested[key])
+                used.add(key)
+            if key in local and isinstance(local[key], dict):
+                emods.update(local[key])
+                used.add(key)
+            e = elaborate(d.template, f"{full}[{i}]", inst, rec, emods)
+            elems.append(e)
+            inst._children.append(e)
+        arr = ComponentArray(full, elems)
+        inst.__dict__[name] = arr
+        return
+    if d._elaborated:
+        raise ModelDefinitionError(f"{full}: a component instance can only be declared once")
+    child = elaborate(d, full, inst, rec, child_mods)
+    inst.__dict__[name] = child
+    inst._children.append(child)
+
+
+@contextlib.contextmanager
+def _modifying(full: str) -> Iterator[None]:
+    """Re-raise an unknown name met while applying a modification of variable ``full`` as one
+    that names the variable (``modification of m.s: variable attribute 'startt' ...``)."""
+    try:
+        yield
+    except UnknownNameError as exc:
+        err = UnknownNameError(f"modification of {full}: {exc}", path=full, name=exc.name)
+        err.suggestions = exc.suggestions  # already quoted in the inner message
+        raise err from None
+
+
+def _expand_mods(mods: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"a": {"b": 1}}`` -> ``{"a.b": 1}`` (component instances and other values kept)."""
+    out: dict[str, Any] = {}
+    for key, value in mods.items():
+        full = f"{prefix}.{key}" if prefix else key
+        if isinstance(value, dict) and value and all(isinstance(k, str) for k in value):
+            out.update(_expand_mods(value, full))
+        else:
+            out[full] = value
+    return out
+
+
+def _assemble(syms: list[ca.SX], shape: tuple[int, ...]) -> ca.SX:
+    """The scalar symbols of a member as one SX of its declared shape."""
+    if shape == ():
+        return syms[0]
+    if len(shape) == 1:
+        return ca.vertcat(*syms)
+    rows = [ca.horzcat(*syms[i * shape[1]:(i + 1) * shape[1]]) for i in range(shape[0])]
+    return ca.vertcat(*rows)
+
+
+def _check_param_value(full: str, value: Any, d: Parameter) -> np.ndarray:
+    """The value of parameter ``full`` as a float array of its shape, checked against the
+    declaration (a finite number, the right shape, within ``min``/``max``)."""
+    if isinstance(value, bool) or isinstance(value, (str, bytes)) or value is None:
+        raise ParameterError(f"parameter {full}: expected a number, got {value!r} "
+                             f"({type(value).__name__})", path=full, value=value)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"parameter {full}: expected a number, got {value!r} "
+                             f"({type(value).__name__})", path=full, value=value) from None
+    want = d.shape
+    if want == () and arr.ndim != 0:
+        raise ParameterError(f"parameter {full}: expected a scalar, got shape {arr.shape}",
+                             path=full, value=value)
+    if want != () and arr.ndim != 0 and arr.shape != want:
+        raise ParameterError(f"parameter {full}: expected shape {want}, got {arr.shape}",
+                             path=full, value=value)
+    if want != () and arr.ndim == 0:
+        arr = np.full(want, float(arr))
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"parameter {full}: value {value!r} is not finite", path=full,
+                             value=value)
+    if d.min is not None and np.any(arr < d.min):
+        raise ParameterError(f"parameter {full} = {value!r} is below its minimum {d.min}"
+                             f"{' ' + d.unit if d.unit else ''}", path=full, value=value)
+    if d.max is not None and np.any(arr > d.max):
+        raise ParameterError(f"parameter {full} = {value!r} is above its maximum {d.max}"
+                             f"{' ' + d.unit if d.unit else ''}", path=full, value=value)
+    return arr
+
+
+def _element_names(name: str, shape: tuple[int, ...]) -> list[tuple[str, tuple[int, ...]]]:
+    """The scalar names and indices of a member: ``r[0]``, ``R[1,2]`` (``x`` if scalar)."""
+    if shape == ():
+        return [(name, ())]
+    if len(shape) == 1:
+        return [(f"{name}[{i}]", (i,)) for i in range(shape[0])]
+    return [(f"{name}[{i},{j}]", (i, j)) for i in range(shape[0]) for j in range(shape[1])]
+
+
+def _broadcast(value: Any, shape: tuple[int, ...], index: tuple[int, ...]) -> Any:
+    """Element ``index`` of ``value`` for a member of ``shape`` (a scalar applies to all)."""
+    if value is None or shape == ():
+        return value
+    arr = np.asarray(value, dtype=object)
+    if arr.ndim == 0:
+        return value
+    try:
+        return arr[index].item() if hasattr(arr[index], "item") else arr[index]
+    except IndexError as exc:
+        raise ModelDefinitionError(f"value {value!r} does not fit shape {shape}") from exc
+
+
+# --------------------------------------------------------------------------------------
+# Equation collection
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class RawEquation:
+    """An equation as collected from a component, before flattening bookkeeping."""
+
+    lhs: ca.SX
+    rhs: ca.SX
+    component: str
+    cls: str
+    source: str
+    name: str = ""
+
+
+def _class_of(qualname: str) -> str:
+    """``f.<locals>.Valve.equations`` -> ``Valve``."""
+    parts = qualname.split(".")
+    return parts[-2] if len(parts) >= 2 else parts[0]
+
+
+def _innermost_frame(gen: Any) -> Any:
+    """The frame of the innermost generator a ``yield from`` chain is suspended in."""
+    frame = gen.gi_frame
+    sub = getattr(gen, "gi_yieldfrom", None)
+    while sub is not None and hasattr(sub, "gi_frame") and sub.gi_frame is not None:
+        frame = sub.gi_frame
+        sub = getattr(sub, "gi_yieldfrom", None)
+    return frame
+
+
+def collect_equations(inst: Model, method: str, recorder: Recorder) -> list[RawEquation]:
+    """Run ``inst.equations()`` (or ``initial_equations``) and turn its items into equations.
+
+    ``recorder`` (the one ``inst`` was elaborated with) is active meanwhile, with ``inst`` as
+    its current component, so that ``der()``, ``connect()`` and ``inStream()`` record in it.
+    """
+    with recording(recorder):
+        return _collect(inst, method, recorder)
+
+
+def _collect(inst: Model, method: str, recorder: Recorder) -> list[RawEquation]:
+    out: list[RawEquation] = []
+    fn = getattr(type(inst), method)
+    code = fn.__code__
+    default_src = f"{code.co_filename}:{code.co_firstlineno}"
+    prev = recorder.current
+    recorder.current = inst
+    try:
+        result = getattr(inst, method)()
+        if inspect.isgenerator(result):
+            gen = result
+            while True:
+                try:
+                    item = next(gen)
+                except StopIteration:
+                    break
+                frame = _innermost_frame(gen)
+                if frame is not None:
+                    src = f"{frame.f_code.co_filename}:{frame.f_lineno}"
+                    cls = _class_of(frame.f_code.co_qualname)
+                else:
+                    src, cls = default_src, type(inst).__name__
+                _add_items(out, item, inst, cls, src)
+        elif result is None:
+            pass
+        else:
+            _add_items(out, result, inst, _class_of(code.co_qualname), default_src)
+    except (ModelDefinitionError, ParameterError):
+        raise
+    except Exception as exc:
+        raise ModelDefinitionError(
+            f"error while evaluating {type(inst).__name__}.{method}() of "
+            f"{inst._path or '<top>'}: {type(exc).__name__}: {exc}") from exc
+    finally:
+        recorder.current = prev
+    return out
+
+
+def _add_items(out: list[RawEquation], item: Any, inst: Model, cls: str, src: str) -> None:
+    """Append the scalar equations of one item returned or yielded by ``equations()``
+    (an equation, an ``Eq``, a list of them; ``connect()`` results and None are skipped)."""
+    if isinstance(item, Connection) or item is None:
+        return
+    if isinstance(item, (list, tuple)):
+        for i in item:
+            _add_items(out, i, inst, cls, src)
+        return
+    if isinstance(item, Equation):
+        lhs, rhs = ca.SX(item.lhs), ca.SX(item.rhs)
+        if lhs.shape != rhs.shape and not (lhs.is_scalar() or rhs.is_scalar()):
+            raise ModelDefinitionError(f"equation {item.name or ''} in {inst._path or '<top>'} "
+                                       f"at {src}: shapes {lhs.shape} and {rhs.shape} differ")
+        diff = lhs - rhs
+        n = diff.numel()
+        lhs = ca.repmat(lhs, *diff.shape) if lhs.is_scalar() and n > 1 else lhs
+        rhs = ca.repmat(rhs, *diff.shape) if rhs.is_scalar() and n > 1 else rhs
+        for k in range(n):
+            nm = item.name if n == 1 else f"{item.name}[{k}]" if item.name else ""
+            out.append(RawEquation(ca.vec(lhs)[k], ca.vec(rhs)[k], inst._path, cls, src, nm))
+        return
+    if isinstance(item, bool) or isinstance(item, (np.bool_,)):
+        raise ModelDefinitionError(
+            f"equation in {inst._path or '<top>'} ({cls}) at {src} evaluated to the constant "
+            f"{bool(item)}: both sides are numbers or identical expressions, so it determines "
+            "nothing. Use Eq(lhs, rhs) if a side is a plain number.")
+    if isinstance(item, (ca.SX, ca.DM)):
+        item = item if isinstance(item, ca.SX) else ca.SX(item)
+        elems = [item] if item.is_scalar() else ca.vertsplit(ca.vec(item))
+        for e in elems:
+            if e.is_constant():
+                raise ModelDefinitionError(
+                    f"equation in {inst._path or '<top>'} ({cls}) at {src} simplified to the "
+                    f"constant {float(e)}: both sides are identical or numeric.")
+            if e.op() != ca.OP_EQ:
+                raise ModelDefinitionError(
+                    f"item in {inst._path or '<top>'} ({cls}) at {src} is not an equation: "
+                    f"{e} (write lhs == rhs)")
+            out.append(RawEquation(e.dep(0), e.dep(1), inst._path, cls, src))
+        return
+    raise ModelDefinitionError(
+        f"{type(inst).__name__}.equations() of {inst._path or '<top>'} at {src} produced "
+        f"{item!r} ({type(item).__name__}), which is not an equation or connect()")
+
+
+# --------------------------------------------------------------------------------------
+# The elaboration pass
+# --------------------------------------------------------------------------------------
+
+
+def instantiate(model: Component | type, overrides: Mapping[str, Any] | None = None
+                ) -> tuple[Model, Recorder]:
+    """Elaborate ``model`` (a class or a configured instance) with dotted-path overrides.
+
+    Returns the top instance of the instance tree and the recorder holding its symbols.
+    """
+    if isinstance(model, type):
+        if not issubclass(model, Model):
+            raise ModelDefinitionError(f"{model.__name__} is not a Model subclass")
+        if model._partial:
+            raise PartialModelError(
+                f"{model.__name__} is a partial model and cannot be compiled or flattened; "
+                f"extend it and complete it first ({model._class_source})")
+        template = model()
+    elif isinstance(model, Model):
+        template = model
+        if type(model)._partial:
+            raise PartialModelError(
+                f"{type(model).__name__} is a partial model and cannot be compiled or "
+                f"flattened; extend it and complete it first ({type(model)._class_source})")
+    else:
+        raise ModelDefinitionError(f"cannot flatten {model!r}: expected a Model class or instance")
+    if template._elaborated:
+        raise ModelDefinitionError("this model instance is already elaborated")
+    rec = Recorder()
+    with fast_sx_operators(), recording(rec):
+        top = elaborate(template, "", None, rec, dict(overrides or {}))
+    _check_no_partial(top)
+    return top, rec
+
+
+def _check_no_partial(inst: Component) -> None:
+    """Raise :class:`PartialModelError` if a model instance in the tree is partial."""
+    for c in walk(inst):
+        if isinstance(c, Model) and type(c)._partial:
+            raise PartialModelError(
+                f"component {c._path} is an instance of the partial model "
+                f"{type(c).__name__}; use a complete model that extends it")
+
+
+def walk(inst: Component) -> Iterator[Component]:
+    """Every instance of the tree rooted at ``inst``, depth first in declaration order."""
+    stack = [inst]
+    while stack:
+        c = stack.pop()
+        yield c
+        stack.extend(reversed(c._children))
+
+
+@dataclass
+class Elaboration:
+    """What elaboration produces: the instance tree, its symbols and its equations.
+
+    ``equations`` and ``initial_equations`` are in instance-tree order (:func:`walk`), each
+    model's in the order it wrote them; ``per_component`` counts each model's own equations
+    (the local balance check compares them with its unknowns). The connection equations are
+    not here: :mod:`acausal.compiler.frontend.connections` builds them from
+    ``recorder.connections``.
+    """
+
+    top: Model
+    recorder: Recorder
+    equations: list[RawEquation] = field(default_factory=list)
+    initial_equations: list[RawEquation] = field(default_factory=list)
+    per_component: dict[str, int] = field(default_factory=dict)
+
+
+def elaborate_model(model: Component | type, overrides: Mapping[str, Any] | None = None
+                    ) -> Elaboration:
+    """Instantiate ``model`` and collect the equations and initial equations of every model
+    instance in it, in the order of :func:`walk` (with the fast SX operators installed)."""
+    with fast_sx_operators():
+        top, rec = instantiate(model, overrides)
+        out = Elaboration(top, rec)
+        for c in walk(top):
+            if not isinstance(c, Model):
+                continue
+            eqs = collect_equations(c, "equations", rec)
+            out.per_component[c._path] = len(eqs)
+            out.equations.extend(eqs)
+            out.initial_equations.extend(collect_equations(c, "initial_equations", rec))
+    return out
+
+
+def check_instantiable(model: Component) -> None:
+    """Raise :class:`PartialModelError` if ``model`` (or any component in it) is partial."""
+    if type(model)._partial:
+        raise PartialModelError(
+            f"{type(model).__name__} is a partial model and cannot be compiled; compile a "
+            f"model that extends it ({type(model)._class_source})")

@@ -1,0 +1,163 @@
+"""The flat system: what flattening produces and every later pass reads.
+
+A :class:`FlatSystem` lists every scalar unknown (:class:`FlatVariable`) with its kind, start
+value and origin, every scalar equation (:class:`FlatEquation`) as ``lhs == rhs`` with the
+component path and source line that produced it, and the parameters (:class:`FlatParameter`)
+with their values. These are plain records: built by :mod:`acausal.compiler.frontend.flatten`
+(and :mod:`~acausal.compiler.frontend.connections` for the connection equations), read by
+alias elimination and the structural passes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+
+from acausal.errors import UnknownNameError
+
+
+@dataclass
+class FlatVariable:
+    """One scalar unknown of the flat system."""
+
+    name: str
+    symbol: ca.SX
+    kind: str  # variable, potential, flow, stream, input, output, derivative, instream
+    component: str
+    source: str = ""
+    start: float | None = None
+    fixed: bool = False
+    nominal: float | None = None
+    unit: str = ""
+    min: float | None = None
+    max: float | None = None
+    state_priority: float = 0.0
+    derivative_of: str | None = None
+    start_given: bool = False
+
+
+@dataclass
+class FlatParameter:
+    """One scalar parameter with its value (or its binding to other parameters)."""
+
+    name: str
+    symbol: ca.SX
+    value: float
+    component: str
+    unit: str = ""
+    min: float | None = None
+    max: float | None = None
+    source: str = ""
+
+
+@dataclass
+class FlatEquation:
+    """One scalar equation ``lhs == rhs``, stored as the residual ``lhs - rhs``."""
+
+    lhs: ca.SX
+    rhs: ca.SX
+    component: str
+    source: str
+    cls: str = ""
+    kind: str = "equation"  # equation, connect, flow_zero, stream, instream, initial
+    label: str = ""
+
+    @property
+    def residual(self) -> ca.SX:
+        """``lhs - rhs``, built once (CasADi node construction is not free)."""
+        r = self.__dict__.get("_residual")
+        if r is None:
+            r = self.__dict__["_residual"] = self.lhs - self.rhs
+        return r
+
+    def describe(self) -> str:
+        """``lhs == rhs 'label' in component [file.py:line]``, for messages and listings."""
+        where = self.component or "<top>"
+        lbl = f" '{self.label}'" if self.label else ""
+        src = f" [{_short(self.source)}]" if self.source else ""
+        return f"{self.lhs} == {self.rhs}{lbl} in {where}{src}"
+
+
+def _short(source: str) -> str:
+    """``/long/path/file.py:12`` -> ``file.py:12`` for readable messages."""
+    if not source:
+        return ""
+    path, _, line = source.rpartition(":")
+    return f"{path.rsplit('/', 1)[-1]}:{line}"
+
+
+@dataclass
+class FlatSystem:
+    """The flattened model: scalar variables, equations, parameters, and their origins."""
+
+    name: str
+    time: ca.SX
+    variables: list[FlatVariable]
+    equations: list[FlatEquation]
+    parameters: list[FlatParameter]
+    initial_equations: list[FlatEquation] = field(default_factory=list)
+    inputs: list[FlatVariable] = field(default_factory=list)
+    bound_parameters: dict[str, ca.SX] = field(default_factory=dict)
+    unconnected: list[str] = field(default_factory=list)
+    connection_sets: list[list[str]] = field(default_factory=list)
+    balance: list[dict[str, Any]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self._by_name = {v.name: v for v in self.variables}
+        self._par_by_name = {p.name: p for p in self.parameters}
+
+    def variable(self, name: str) -> FlatVariable:
+        """The variable called ``name`` (dotted path)."""
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise UnknownNameError(f"{self.name} has no variable {name!r}", name=name,
+                                   candidates=list(self._by_name)) from None
+
+    def parameter(self, name: str) -> FlatParameter:
+        """The parameter called ``name`` (dotted path)."""
+        try:
+            return self._par_by_name[name]
+        except KeyError:
+            raise UnknownNameError(f"{self.name} has no parameter {name!r}", name=name,
+                                   candidates=list(self._par_by_name)) from None
+
+    def residuals(self) -> ca.SX:
+        """All equation residuals ``lhs - rhs`` as one column, in one vectorised subtraction
+        (no per-equation CasADi call)."""
+        if not self.equations:
+            return ca.SX(0, 1)
+        return (ca.vertcat(*[e.lhs for e in self.equations]) -
+                ca.vertcat(*[e.rhs for e in self.equations]))
+
+    def residual_list(self) -> list[ca.SX]:
+        """Residuals of all equations, built in one vectorised subtraction and cached."""
+        missing = [e for e in self.equations if "_residual" not in e.__dict__]
+        if missing:
+            diff = ca.vertcat(*[e.lhs for e in missing]) - ca.vertcat(*[e.rhs for e in missing])
+            for e, r in zip(missing, ca.vertsplit(diff)):
+                e.__dict__["_residual"] = r
+        return [e.residual for e in self.equations]
+
+    def __str__(self) -> str:
+        lines = [f"FlatSystem {self.name}: {len(self.variables)} variables, "
+                 f"{len(self.equations)} equations, {len(self.parameters)} parameters"]
+        lines.append("variables:")
+        for v in self.variables:
+            extra = f" start={v.start:g}" if v.start is not None else ""
+            extra += " fixed" if v.fixed else ""
+            unit = f" [{v.unit}]" if v.unit else ""
+            lines.append(f"  {v.kind:10s} {v.name}{unit}{extra}")
+        lines.append("parameters:")
+        for p in self.parameters:
+            lines.append(f"  {p.name} = {p.value:g}{' ' + p.unit if p.unit else ''}")
+        lines.append("equations:")
+        for i, e in enumerate(self.equations):
+            lines.append(f"  {i:4d} [{e.kind}] {e.describe()}")
+        if self.initial_equations:
+            lines.append("initial equations:")
+            for e in self.initial_equations:
+                lines.append(f"  {e.describe()}")
+        return "\n".join(lines)

@@ -1,0 +1,169 @@
+"""Components: the base classes a model is written with, and arrays of them.
+
+:class:`Model` and :class:`Connector` (both :class:`Component`) are written as Python classes
+whose class attributes are declarations (:mod:`acausal.lang.declarations`), connectors and
+sub-components. Calling a class (``Resistor(R=10)``) creates a *template*: it only records the
+modifications. Elaboration (:func:`acausal.compiler.frontend.elaborate.elaborate`) turns a
+template into an *elaborated instance*, with one CasADi symbol per scalar member, its dotted
+path and its place in the instance tree. The language defines both kinds of object; it does
+not elaborate.
+
+An elaborated instance carries (set by elaboration, read by the operators and the compiler):
+``_elaborated`` (True), ``_path`` (dotted path, ``""`` for the top), ``_parent``,
+``_children`` (sub-components and connectors, in declaration order), ``_own_vars`` (names of
+its own variables) and, for connectors, ``_conn_members`` (per member: its declaration and
+symbols).
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Iterable, Iterator
+from typing import Any
+
+import casadi as ca
+
+from acausal.errors import ModelDefinitionError, UnknownNameError
+from acausal.lang.declarations import ArrayDecl, Declaration, _caller_source, _order
+
+
+def _collect_declarations(cls: type) -> dict[str, Any]:
+    """The declarations of ``cls`` and its bases by name, a subclass overriding its bases
+    (a plain attribute of the same name removes an inherited declaration)."""
+    decls: dict[str, Any] = {}
+    for klass in reversed(cls.__mro__):
+        for name, value in vars(klass).items():
+            if name.startswith("_"):
+                continue
+            if isinstance(value, (Declaration, ArrayDecl, Component)):
+                decls.pop(name, None)
+                decls[name] = value
+            elif name in decls:
+                decls.pop(name)  # overridden by a plain attribute
+    return decls
+
+
+class Component:
+    """Common base of :class:`Connector` and :class:`Model`: declarations, modifications
+    and the user hooks ``setup()``/``declare()``; elaborated by the compiler."""
+
+    _partial = False
+
+    def __init_subclass__(cls, partial: bool = False, **kw: Any) -> None:
+        super().__init_subclass__(**kw)
+        cls._partial = partial
+        cls._declarations = _collect_declarations(cls)
+        try:
+            cls._class_source = f"{inspect.getsourcefile(cls)}:{inspect.getsourcelines(cls)[1]}"
+        except (OSError, TypeError):
+            cls._class_source = ""
+
+    def __init__(self, **modifications: Any) -> None:
+        self._modifications = dict(modifications)
+        self._elaborated = False
+        self._order = next(_order)
+        self._source = _caller_source(2)
+        self._path = ""
+
+    def __class_getitem__(cls, size: int | str) -> ArrayDecl:
+        return ArrayDecl(cls(), size)
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self._decl_name = name
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):
+            raise AttributeError(name)  # private names: cheap, no suggestions
+        path = self.__dict__.get("_path", "")
+        known = list(type(self)._declarations) + [
+            k for k in self.__dict__ if not k.startswith("_")]
+        where = path or type(self).__name__
+        raise UnknownNameError(
+            f"{type(self).__name__} {where!r} has no member {name!r}",
+            path=f"{path}.{name}" if path else name, name=name, candidates=known)
+
+    def __repr__(self) -> str:
+        if self._elaborated:
+            return f"<{type(self).__name__} {self._path}>"
+        mods = ", ".join(f"{k}={v!r}" for k, v in self._modifications.items())
+        return f"{type(self).__name__}({mods})"
+
+    def setup(self) -> None:
+        """Hook run after structural parameters are set: add declarations with ``declare``."""
+
+    def declare(self, name: str, decl: Any) -> None:
+        """Add a declaration from ``setup()`` (for sizes known only at instantiation)."""
+        if name in type(self)._declarations or name in self.__dict__.get("_extra_decls", {}):
+            raise ModelDefinitionError(f"{self._qual(name)}: duplicate declaration")
+        if isinstance(decl, (Declaration, ArrayDecl)):
+            decl.name = name
+        self.__dict__.setdefault("_extra_decls", {})[name] = decl
+
+    def _qual(self, name: str) -> str:
+        return f"{self._path}.{name}" if self._path else name
+
+
+class ComponentArray:
+    """An elaborated array of connectors or components (``ports[0]``, ``len(ports)``)."""
+
+    def __init__(self, path: str, items: list[Component]) -> None:
+        self._path = path
+        self._items = items
+
+    def __getitem__(self, i: int) -> Component:
+        try:
+            return self._items[i]
+        except IndexError:
+            raise UnknownNameError(f"{self._path}[{i}]: index out of range (size "
+                                   f"{len(self._items)})", path=f"{self._path}[{i}]") from None
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __iter__(self) -> Iterator[Component]:
+        return iter(self._items)
+
+    def __repr__(self) -> str:
+        return f"<array {self._path} of {len(self._items)}>"
+
+
+class Connector(Component):
+    """Base class of connectors: declare ``Potential``, ``Flow`` and ``Stream`` members."""
+
+    def _signature(self) -> tuple:
+        return tuple((n, m["decl"].kind if m["decl"].kind not in ("input", "output") else "signal",
+                      m["decl"].shape) for n, m in self._conn_members.items())
+
+    def _describe(self) -> str:
+        return ", ".join(f"{k} {n}" for n, k, _ in self._signature())
+
+    def _flow_symbols(self) -> list[ca.SX]:
+        return [s for m in self._conn_members.values() if m["decl"].kind == "flow"
+                for s in m["symbols"]]
+
+    def _members(self, kind: str) -> list[tuple[str, list[ca.SX]]]:
+        return [(n, m["symbols"]) for n, m in self._conn_members.items()
+                if m["decl"].kind == kind]
+
+
+class Model(Component):
+    """Base class of models: declare parameters, variables, connectors and components.
+
+    Subclasses write ``equations(self)`` returning or yielding ``lhs == rhs`` equations and
+    ``connect(a, b)`` statements. A class declared ``class X(Model, partial=True)`` is partial:
+    it can be extended but not compiled.
+    """
+
+    def equations(self) -> Iterable[Any]:
+        """The equations of this component (none by default)."""
+        return []
+
+    def initial_equations(self) -> Iterable[Any]:
+        """Equations that hold at the start time only (none by default)."""
+        return []
+
+
+def partial(cls: type) -> type:
+    """Class decorator marking a model as partial (equivalent to ``partial=True``)."""
+    cls._partial = True
+    return cls

@@ -1,0 +1,51 @@
+"""The limited PID of acausal.library.signals (LimPID) against its closed-form responses.
+
+With a constant error ``e`` the PI part ramps, ``y = k·(e + e·t/T_i)``; inside the limits the
+filtered derivative stays at zero (its state starts at the initial error); at the limit the
+back-calculation holds the integral where ``e + N_i·(y_max − v)/k = 0``.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import acausal
+from acausal import Model, connect
+from acausal.components.srpv import PID
+from acausal.errors import ParameterError
+from acausal.library.signals import Constant, LimPID
+
+
+class Driven(Model):
+    """Set point 1, measurement 0: a constant error of 1 into ``pid``."""
+
+    set_point = Constant(k=1.0)
+    measurement = Constant(k=0.0)
+    pid = LimPID(k=2.0, Ti=0.5, Td=0.1, y_max=100.0)
+
+    def equations(self):
+        yield connect(self.set_point.y, self.pid.u_s)
+        yield connect(self.measurement.y, self.pid.u_m)
+
+
+@pytest.mark.parametrize("controller", ["PID", "PI"])
+def test_limpid_ramps_inside_the_limits(controller):
+    m = acausal.compile(Driven, {"pid.controller": controller})
+    assert m.statistics.states == (2 if controller == "PID" else 1)
+    res = m.simulate(1.0, output_interval=0.25)
+    # y = k (e + e t / Ti) = 2 (1 + 2 t)
+    assert res["pid.y.u"] == pytest.approx(2.0 * (1.0 + 2.0 * res.time), rel=1e-5)
+
+
+def test_limpid_limits_its_output_without_windup():
+    m = acausal.compile(Driven, {"pid.controller": "PI", "pid.y_max": 3.0})
+    res = m.simulate(20.0, output_interval=0.5)
+    assert res.final("pid.y.u") == pytest.approx(3.0, rel=1e-9)
+    # e + Ni (y_max - v) / k = 0  =>  v = y_max + k e / Ni
+    assert res.final("pid.v") == pytest.approx(3.0 + 2.0 / 0.9, rel=1e-5)
+
+
+def test_limpid_rejects_an_unknown_controller_and_keeps_its_srpv_name():
+    with pytest.raises(ParameterError, match="pid.controller: expected 'PID' or 'PI', got 'P'"):
+        acausal.compile(Driven, {"pid.controller": "P"})
+    assert PID is LimPID
