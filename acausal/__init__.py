@@ -16,6 +16,7 @@ from acausal.compiler.frontend.flatten import flatten
 from acausal.lang import (
     Connector,
     Constant,
+    Discrete,
     Eq,
     Flow,
     Input,
@@ -27,11 +28,22 @@ from acausal.lang import (
     StructuralParameter,
     Variable,
     actualStream,
+    assert_,
+    change,
     connect,
     der,
+    edge,
+    if_equation,
+    initial,
     inStream,
     partial,
+    pre,
+    reinit,
+    sample,
+    terminal,
+    terminate,
     time,
+    when,
 )
 from acausal.math import (
     abs,
@@ -71,6 +83,8 @@ __all__ = [
     "abs", "acos", "asin", "atan", "atan2", "cos", "cosh", "cross", "dot", "exp", "if_else",
     "log", "max", "min", "noEvent", "norm", "pi", "sign", "sin", "sinh", "skew", "smooth",
     "sqrt", "tan", "tanh", "transpose",
+    "Discrete", "pre", "edge", "change", "initial", "terminal", "sample", "when", "reinit",
+    "assert_", "terminate", "if_equation",
 ]
 
 from acausal.compiled import CompiledModel, compile  # noqa: E402

@@ -15,7 +15,10 @@ so a test on floats tests the expression graph used in a model.
 
 Only CasADi elementary operations are used (``if_else``, ``fmax``, ``sqrt``, ...). In
 particular there is no :func:`casadi.interpolant` (a lookup-table node cannot be embedded in an
-``SX`` graph) and no Python branching on values that may be symbolic.
+``SX`` graph) and no Python branching on values that may be symbolic. The comparisons that
+select a branch or a table segment are written in the relation-free form of
+:func:`acausal.math.lt_noevent` / :func:`~acausal.math.le_noevent`: relations inside functions
+never generate events (Modelica 8.5), and the compiler finds event relations by their opcodes.
 
 Regularisations are chosen so that every function has a *finite* derivative everywhere: the
 branch of an ``if_else`` that is not taken is still evaluated (and differentiated) by
@@ -35,6 +38,7 @@ import casadi as ca
 import numpy as np
 
 from acausal.errors import ParameterError
+from acausal.math import le_noevent, lt_noevent
 
 __all__ = [
     "Table1D",
@@ -398,7 +402,7 @@ def reg_pow(x: Any, n: Any, delta: Any) -> Any:
     a = 0.5 * (3.0 - n) * ca.power(delta, n - 1.0)
     b = 0.5 * (n - 1.0) * ca.power(delta, n - 3.0)
     inner = x * (a + b * x * x)
-    return ca.if_else(ax <= delta, inner, outer)
+    return ca.if_else(le_noevent(ax, delta), inner, outer)  # no event (Modelica 8.5)
 
 
 @elementwise
@@ -434,7 +438,7 @@ def reg_sqrt(x: Any, delta: Any) -> Any:
     outer = x / ca.sqrt(ca.fmax(ax, delta))
     xi = x / delta
     inner = x / ca.sqrt(delta) * (5.0 - xi * xi) / 4.0
-    return ca.if_else(ax <= delta, inner, outer)
+    return ca.if_else(le_noevent(ax, delta), inner, outer)  # no event (Modelica 8.5)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -673,7 +677,7 @@ class Table1D:
                 return [float(c) for c in coef[:, lo]]
             mid = (lo + hi) // 2
             left, right = build(lo, mid), build(mid, hi)
-            cond = u < float(x[mid - 1])
+            cond = lt_noevent(u, float(x[mid - 1]))  # relation-free: tables never generate events
             out = []
             for a, b in zip(left, right):
                 # Equal constants need no switch (e.g. the zero c2, c3 of linear tables).

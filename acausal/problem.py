@@ -83,6 +83,15 @@ class EventData:
         Column of assert conditions (> 0.5: holds), function of ``(t, x, z, p)``.
     assert_messages, assert_levels : list of str
         Message (with component and source line) and level (``"error"`` or ``"warning"``).
+    time_instants : casadi.SX
+        Column of the instants of ``time_events`` as expressions of the parameters ``p``
+        (empty: the numbers in ``time_events`` hold), so that a run with other parameter
+        values schedules them where they are for that run.
+    n_conditions : int
+        The last ``n_conditions`` discrete entries are frozen relation values (conditions);
+        the start event sets them to their literal values before it runs, so that a when
+        clause whose condition already holds at the start does not fire (Modelica: a when
+        clause acts on a rising edge; use ``initial()`` to act at the start).
     """
 
     d_names: list[str]
@@ -102,6 +111,8 @@ class EventData:
     asserts: ca.SX = field(default_factory=lambda: _empty())
     assert_messages: list[str] = field(default_factory=list)
     assert_levels: list[str] = field(default_factory=list)
+    n_conditions: int = 0
+    time_instants: ca.SX = field(default_factory=lambda: _empty())
 
     @property
     def n_d(self) -> int:
@@ -111,14 +122,14 @@ class EventData:
     def expressions(self) -> list[ca.SX]:
         """The symbolic parts, in the order :meth:`with_expressions` takes them back."""
         return [self.flags, self.zero, self.update_d, self.update_x, self.terminate,
-                self.asserts]
+                self.asserts, self.time_instants]
 
     def with_expressions(self, exprs: list[ca.SX]) -> EventData:
         """The same data over other expressions (after pickling)."""
         new = object.__new__(EventData)
         new.__dict__.update(self.__dict__)
         (new.flags, new.zero, new.update_d, new.update_x, new.terminate,
-         new.asserts) = exprs
+         new.asserts, new.time_instants) = exprs
         return new
 
 
@@ -356,6 +367,8 @@ class DAEProblem:
                   ("terminate", ev.terminate, len(ev.terminate_messages)),
                   ("asserts", ev.asserts, len(ev.assert_messages)),
                   ("flags", ev.flags, len(ev.flag_names)))
+        if ca.SX(ev.time_instants).numel():
+            checks += (("time_instants", ev.time_instants, len(ev.time_events)),)
         for what, expr, n in checks:
             if ca.SX(expr).numel() != n:
                 raise ValueError(f"EventData.{what} has {ca.SX(expr).numel()} entries, its "
@@ -368,7 +381,7 @@ class DAEProblem:
                 "acausal_events", [self.t, self.x, self.z, self.p, ev.flags],
                 [ca.SX(e) for e in ev.expressions()[1:]],
                 ["t", "x", "z", "p", "flags"],
-                ["zero", "update_d", "update_x", "terminate", "asserts"])
+                ["zero", "update_d", "update_x", "terminate", "asserts", "time_instants"])
         except RuntimeError as err:
             raise ValueError("EventData expressions depend on symbols other than t, x, z, p "
                              f"and flags: {err}") from None

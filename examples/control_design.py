@@ -22,7 +22,13 @@ the downstream pressure and the piston position. The script runs the steps of Fi
    measurements).
 6. *test on the detailed frictionless model*: the controller runs inside the acausal model
    as a :class:`~acausal.library.signals.StateSpace` block; a set-point step gives the
-   settling time and overshoot.
+   settling time and overshoot. Then (6b) the controller as it would run on the valve's
+   electronic controller: discretized at 100 Hz with a zero-order hold
+   (:func:`~acausal.components.srpv.control.sampled_controller`, python-control ``c2d``),
+   a sampled block (a time event every 10 ms); the same step (at 1 s, after the start
+   transient) with the continuous and with the sampled controller, and the largest
+   difference of the regulated pressure between the two runs (a small fraction of the
+   step: 100 Hz is far above the loop's bandwidth; the hold delays by half a sample).
 7. *friction estimator*: the piston force balance (the paper's Eq. 3) solved for the
    friction from "measured" signals (chamber pressures, line pressures, piston position and
    its filtered acceleration) against the model's true ``piston.F_fric``.
@@ -40,7 +46,9 @@ frictionless model in ≈ 3.3 s without overshoot. With friction the uncompensat
 in a stick-slip cycle of ≈ 1.8 kPa and ≈ 0.65 mm peak-to-peak (period ≈ 1 s); the
 estimator follows the model's friction with ≈ 1.3 N RMS error on a ±34 N swing; with
 compensation the valve settles at the set point and the cycle is gone (see
-``metrics.json`` for the numbers of a run).
+``metrics.json`` for the numbers of a run). In the ``--quick`` form the LQG sampled at
+100 Hz settles the step like the continuous one (3.25 s) and differs from it by at most
+≈ 26 Pa (0.26 % of the step; ≈ 60 Pa in the start transient).
 
 The script uses the SRPV library's :class:`~acausal.components.srpv.control.FrictionEstimator`
 and :class:`~acausal.components.srpv.control.FrictionCompensator` and the model-reduction and
@@ -53,7 +61,7 @@ Run::
 
 Writes ``control_design.csv`` (the closed-loop runs), ``metrics.json`` and the PNG figures
 ``reduction.png`` (Bode plots of the full and reduced models), ``step_frictionless.png``,
-``friction_estimate.png`` and ``compensation.png`` into ``--out`` (default
+``sampled_lqg.png`` (6b), ``friction_estimate.png`` and ``compensation.png`` into ``--out`` (default
 ``out/control_design``). ``--quick`` uses 4 cells per pipe instead of 10 and shorter runs.
 """
 
@@ -85,7 +93,12 @@ from acausal.components.srpv import (  # noqa: E402
     SelfRegulatingValve,
     design_set_pressure,
 )
-from acausal.components.srpv.control import FrictionCompensator, FrictionEstimator  # noqa: E402
+from acausal.components.srpv.control import (  # noqa: E402
+    CONTROLLER_RATE,
+    FrictionCompensator,
+    FrictionEstimator,
+    sampled_controller,
+)
 from acausal.lang import time as t_sym  # noqa: E402
 from acausal.library import signals  # noqa: E402
 from acausal.math import max as ac_max  # noqa: E402
@@ -292,6 +305,7 @@ def closed_loop_model(ctrl: Any, x_start: np.ndarray | None = None) -> type[Mode
 # --------------------------------------------------------------------------------------------
 
 G_COMP = 0.8                     # compensation gain of step 8
+SAMPLED_STEP_TIME = 1.0          # set-point step of the sampled/continuous comparison [s]
 R_STEP = 10e3                    # set-point step of steps 6 and 9 [Pa]
 STILL_MM = 0.05                  # a piston swinging less than this [mm] does not oscillate
 RTOL, ATOL = 1e-6, 1e-8
@@ -312,11 +326,12 @@ class Settings:
     window: float = 20.0           # limit-cycle amplitude over the last `window` seconds
     order: int | None = None       # stable order of the reduced model (None: choose_order)
     gain_sweep: tuple[float, ...] = (0.2, 0.4, 0.6, 0.7, 0.9)  # extra compensator gains
+    sampled_window: float = 5.0    # sampled vs continuous LQG: run time after the step [s]
 
     @classmethod
     def quick(cls) -> Settings:
         return cls(n_cells=N_CELLS_QUICK, settle_time=20.0, step_stop=12.0,
-                   friction_stop=20.0, window=10.0, gain_sweep=())
+                   friction_stop=20.0, window=10.0, gain_sweep=(), sampled_window=4.0)
 
 
 def run_workflow(st: Settings, out: Path | None = None) -> dict:
@@ -369,6 +384,10 @@ def run_workflow(st: Settings, out: Path | None = None) -> dict:
     report["frictionless_step"]["step_Pa"] = R_STEP
     report["frictionless_step"]["max_m_flow"] = float(np.max(np.abs(step["m_flow"])))
 
+    # 6b: the same step with the LQG sampled at 100 Hz (zero-order hold), as it would run on
+    # the valve's electronic controller
+    sampled_runs, report["sampled_step"] = sampled_step(ctrl, model, st, op)
+
     # 7-9: with friction, without and with compensation (the same set-point step)
     friction = {**op, "r_step": R_STEP, "t_step": st.step_time}
 
@@ -397,11 +416,57 @@ def run_workflow(st: Settings, out: Path | None = None) -> dict:
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         files = [write_csv(out / "control_design.csv", {"step_frictionless": step, **runs})]
-        files += write_plots(out, scaled, reduced, t_lin, lin_steps, step, runs, st, p0, s0)
+        files += write_plots(out, scaled, reduced, t_lin, lin_steps, step, runs, st, p0, s0,
+                             sampled_runs)
         (out / "metrics.json").write_text(json.dumps(report, indent=1, default=float))
         files.append(out / "metrics.json")
         report["files"] = [str(f) for f in files]
     return report
+
+
+def sampled_step(ctrl: Any, model: Any, st: Settings, op: dict[str, float],
+                 rate: float = CONTROLLER_RATE) -> tuple[dict[str, Any], dict[str, float]]:
+    """The frictionless set-point step with ``ctrl`` continuous and sampled at ``rate`` [Hz].
+
+    ``model`` is the compiled closed loop with the continuous ``ctrl``. Both runs take the
+    step at ``SAMPLED_STEP_TIME`` and last ``st.sampled_window`` seconds after it, with the
+    same solver and tolerances, so that what differs is the controller only. Returns
+    the two runs (``"continuous"``, ``"sampled"``) and the numbers: step metrics of both, and
+    the difference of the regulated pressure between the two in the step response (from the
+    step on: largest and RMS in Pa, the largest as a fraction of the step) and in the start
+    transient before it (largest); the sampled run's right limits at its sample events are
+    interpolated to the continuous run's times.
+    """
+    sampled = acausal.compile(closed_loop_model(sampled_controller(ctrl, rate)),
+                              {"n_cells": st.n_cells})
+    t_step = SAMPLED_STEP_TIME
+    params = {**FRICTIONLESS, **op, "r_step": R_STEP, "t_step": t_step}
+    runs = {label: m.simulate(t_step + st.sampled_window, rtol=RTOL, atol=ATOL,
+                              output_interval=0.01, params=params, chunk_wall_time=None)
+            for label, m in (("continuous", model), ("sampled", sampled))}
+    p0, ref = op["p0"], runs["continuous"]
+    t, p = right_limits(runs["sampled"].time, runs["sampled"][Y_PRESSURE])
+    diff = np.interp(ref.time, t, p) - ref[Y_PRESSURE]
+    after = ref.time >= t_step
+    info = step_metrics(t, p, t_step, p0, p0 + R_STEP)
+    cont = step_metrics(ref.time, ref[Y_PRESSURE], t_step, p0, p0 + R_STEP)
+    info.update({"settling_time_continuous": cont["settling_time"],
+                 "overshoot_pct_continuous": cont["overshoot_pct"], "rate_Hz": rate,
+                 "t_step": t_step, "window": st.sampled_window,
+                 "samples": sum(ev.kind == "time" for ev in runs["sampled"].events),
+                 "max_difference_Pa": float(np.max(np.abs(diff[after]))),
+                 "rms_difference_Pa": float(np.sqrt(np.mean(diff[after] ** 2))),
+                 "relative_difference": float(np.max(np.abs(diff[after])) / R_STEP),
+                 "max_difference_start_Pa": float(np.max(np.abs(diff[~after]))),
+                 "max_m_flow": float(np.max(np.abs(runs["sampled"]["m_flow"])))})
+    return runs, info
+
+
+def right_limits(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A hybrid result's signal without the left-limit rows: of every run of equal times
+    (the two rows of an event) only the last, the value after the event, is kept."""
+    keep = np.append(t[1:] != t[:-1], True)
+    return t[keep], y[keep]
 
 
 def cycle_summary(res: Any, window: float, p_ref: float) -> dict[str, float]:
@@ -457,7 +522,8 @@ def write_csv(path: Path, runs: dict[str, Any]) -> Path:
 
 
 def write_plots(out: Path, scaled: Any, reduced: Any, t_lin: np.ndarray, lin_steps: dict,
-                step: Any, runs: dict, st: Settings, p0: float, s0: float) -> list[Path]:
+                step: Any, runs: dict, st: Settings, p0: float, s0: float,
+                sampled_runs: dict | None = None) -> list[Path]:
     """The PNG figures of the workflow."""
     from _plotting import pyplot
 
@@ -493,6 +559,9 @@ def write_plots(out: Path, scaled: Any, reduced: Any, t_lin: np.ndarray, lin_ste
     fig.savefig(files[-1], dpi=110, bbox_inches="tight")
     plt.close(fig)
 
+    if sampled_runs is not None:
+        files.append(plot_sampled(out / "sampled_lqg.png", plt, sampled_runs, p0))
+
     res = runs["uncompensated"]
     sel = res.time >= res.time[-1] - min(st.window, 5.0)
     fig, ax = plt.subplots(figsize=(9, 4))
@@ -525,6 +594,30 @@ def write_plots(out: Path, scaled: Any, reduced: Any, t_lin: np.ndarray, lin_ste
     return files
 
 
+def plot_sampled(path: Path, plt: Any, runs: dict, p0: float) -> Path:
+    """The step of 6b with the continuous and the sampled LQG, and their difference."""
+    cont, samp = runs["continuous"], runs["sampled"]
+    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    label_d = f"LQG sampled at {CONTROLLER_RATE:g} Hz (zero-order hold)"
+    a1.plot(cont.time, (cont[Y_PRESSURE] - p0) / 1e3, label="continuous LQG")
+    a1.plot(samp.time, (samp[Y_PRESSURE] - p0) / 1e3, "-.", label=label_d)
+    a1.plot(cont.time, (cont["p_ref"] - p0) / 1e3, "k:", label="set point")
+    a1.set(ylabel="p − p0 [kPa]", title="Continuous and sampled LQG, frictionless valve")
+    a2.plot(cont.time, 1e3 * cont["m_flow"], label="continuous LQG")
+    a2.step(samp.time, 1e3 * samp["m_flow"], where="post", label=label_d)
+    a2.set(ylabel="upper-chamber flow [g/s]")
+    t, p = right_limits(samp.time, samp[Y_PRESSURE])
+    a3.plot(cont.time, np.interp(cont.time, t, p) - cont[Y_PRESSURE])
+    a3.set(xlabel="time [s]", ylabel="p sampled − p continuous [Pa]")
+    for a in (a1, a2, a3):
+        a.grid(alpha=0.3)
+    a1.legend(fontsize=8)
+    a2.legend(fontsize=8)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
 def print_report(rep: dict) -> None:
     """Print the numbers of :func:`run_workflow`."""
     ss, red, lqg = rep["steady_state"], rep["reduction"], rep["lqg"]
@@ -551,6 +644,15 @@ def print_report(rep: dict) -> None:
           f"(5 %) {fs['settling_time']:.2f} s, rise {fs['rise_time']:.2f} s, overshoot "
           f"{fs['overshoot_pct']:.1f} %, final error {fs['final_error_pct']:.2f} %, largest flow "
           f"{1e3 * fs['max_m_flow']:.3f} g/s")
+    sd = rep.get("sampled_step")
+    if sd is not None:
+        print(f"6b the step with the LQG sampled at {sd['rate_Hz']:g} Hz (zero-order hold, "
+              f"{sd['samples']} samples in {sd['t_step'] + sd['window']:g} s): settling "
+              f"{sd['settling_time']:.2f} s (continuous {sd['settling_time_continuous']:.2f} s), "
+              f"overshoot {sd['overshoot_pct']:.1f} %; largest difference to the continuous LQG "
+              f"{sd['max_difference_Pa']:.1f} Pa ({100 * sd['relative_difference']:.2f} % of "
+              f"the step), RMS {sd['rms_difference_Pa']:.1f} Pa; in the start transient "
+              f"before the step {sd['max_difference_start_Pa']:.1f} Pa")
     est = rep["estimator"]
     print(f"7  friction estimator: RMS error {est['rms_error']:.2f} N, max {est['max_error']:.1f}"
           f" N, against a friction swing of {est['true_peak_to_peak']:.1f} N peak-to-peak "

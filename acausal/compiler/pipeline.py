@@ -1,5 +1,5 @@
-"""The compiler driver: flatten → aliases → graph → hidden constraints → check → index
-reduction → BLT → tearing → causal plan.
+"""The compiler driver: flatten → events → aliases → graph → hidden constraints → check →
+index reduction → BLT → tearing → causal plan.
 
 Each stage is a function of its input in its own module; this file only composes them, times
 them and keeps every intermediate on the :class:`~acausal.compiler.structure.causal.
@@ -14,6 +14,7 @@ from collections.abc import Iterator, Mapping
 from typing import Any
 
 from acausal.compiler.frontend.alias import eliminate_aliases
+from acausal.compiler.frontend.events import extract_events
 from acausal.compiler.frontend.flat import FlatSystem
 from acausal.compiler.frontend.flatten import flatten
 from acausal.compiler.gc_pause import gc_paused
@@ -44,6 +45,8 @@ def analyse_structure(flat: FlatSystem, options: CompileOptions | None = None
     opts = options or CompileOptions()
     opts.check()
     timings: dict[str, float] = {}
+    with _timed(timings, "events"):
+        flat, events = extract_events(flat)
     with _timed(timings, "alias"):
         reduced = eliminate_aliases(flat, enabled=opts.alias)
     with _timed(timings, "graph"):
@@ -52,7 +55,8 @@ def analyse_structure(flat: FlatSystem, options: CompileOptions | None = None
                             param_zero=parameter_zero_test([q.symbol for q in flat.parameters],
                                                            [q.value for q in flat.parameters],
                                                            flat.time,
-                                                           [u.symbol for u in flat.inputs]))
+                                                           [u.symbol for u in flat.inputs],
+                                                           events.known))
     with _timed(timings, "linear_reduce"):
         linear = reduce_linear(built, flat) if opts.linear_reduce else None
         g = linear.graph if linear is not None else built
@@ -65,7 +69,7 @@ def analyse_structure(flat: FlatSystem, options: CompileOptions | None = None
     with _timed(timings, "tearing"):
         steps = causal_plan(g, blocks, opts)
     return CausalSystem(flat, reduced, g, pres, sel, steps, sorted(sel.states), timings, opts,
-                        built=built, linear=linear, blocks=blocks)
+                        built=built, linear=linear, blocks=blocks, events=events)
 
 
 def compile_structure(model: Any, overrides: Mapping[str, Any] | None = None,

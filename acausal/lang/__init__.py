@@ -8,6 +8,9 @@ compile (that is :mod:`acausal.compiler`, which imports the language, never the 
 * :mod:`acausal.lang.components` — ``Model``, ``Connector``, ``Component``, ``partial``;
 * :mod:`acausal.lang.operators` — ``time``, ``connect``, ``der``, ``inStream``,
   ``actualStream``;
+* :mod:`acausal.lang.events` — the hybrid part: ``Discrete``, ``pre``, ``edge``, ``change``,
+  ``initial``, ``terminal``, ``sample``, ``when``/``elsewhen``, ``reinit``, ``assert_``,
+  ``terminate``, ``if_equation``;
 * :mod:`acausal.lang.recording` — :class:`Recorder` and the :func:`recording` context in which
   the operators record what they create (symbols, :class:`Connection` records).
 """
@@ -31,6 +34,21 @@ from acausal.lang.declarations import (
     StructuralParameter,
     Variable,
 )
+from acausal.lang.events import (
+    Discrete,
+    When,
+    assert_,
+    change,
+    edge,
+    if_equation,
+    initial,
+    pre,
+    reinit,
+    sample,
+    terminal,
+    terminate,
+    when,
+)
 from acausal.lang.operators import actualStream, connect, der, inStream, time
 from acausal.lang.recording import Connection, Recorder, active_recorder, recording
 
@@ -39,4 +57,6 @@ __all__ = [
     "Constant", "StructuralParameter", "Connector", "Model", "partial", "connect", "der",
     "inStream", "actualStream", "Eq", "Equation", "ComponentArray", "Component", "Declaration",
     "ArrayDecl", "STATE_SELECT", "Connection", "Recorder", "recording", "active_recorder",
+    "Discrete", "When", "pre", "edge", "change", "initial", "terminal", "sample", "when",
+    "reinit", "assert_", "terminate", "if_equation",
 ]

@@ -16,6 +16,7 @@ from acausal.errors import ConnectError, ModelDefinitionError
 from acausal.lang.components import ComponentArray, Connector
 from acausal.lang.declarations import _caller_source
 from acausal.lang.recording import Connection, Recorder, active_recorder
+from acausal.math import lt_noevent
 
 #: The independent variable, usable in any equation.
 time = ca.SX.sym("time")
@@ -109,6 +110,14 @@ def _der_symbol(rec: Recorder, s: ca.SX) -> ca.SX:
         raise ModelDefinitionError(
             f"der({name}): {name} is a parameter (in {info['component'] or '<top>'}); "
             "parameters do not change in time. Declare it as a Variable if it should.")
+    if info["role"] == "discrete":
+        cur = rec.current
+        raise ModelDefinitionError(
+            f"der({name}) in {(cur._path if cur else '') or '<top>'}"
+            f"{' (' + type(cur).__name__ + ')' if cur else ''} at {_caller_source(3)}: "
+            f"{name} is a Discrete variable (declared at {info.get('source', '')}); it is "
+            "constant between events and has no derivative. Declare it as a Variable if it "
+            "changes continuously.")
     if info["role"] not in ("variable", "derivative", "instream"):
         raise ModelDefinitionError(f"der({name}): cannot differentiate a {info['role']}")
     if name in rec.derivatives:
@@ -149,7 +158,10 @@ def inStream(x: Any) -> ca.SX:  # noqa: N802 - Modelica name
 
 
 def actualStream(x: Any) -> ca.SX:  # noqa: N802 - Modelica name
-    """``inStream(x)`` where the flow enters the component, else the outflow value ``x``."""
+    """``inStream(x)`` where the flow enters the component, else the outflow value ``x``.
+
+    The flow-direction test is relation-free (``noEvent``): it generates no state event.
+    """
     rec = active_recorder()
     info = _stream_info(rec, x, "actualStream")
     conn: Connector = info["connector"]
@@ -157,4 +169,5 @@ def actualStream(x: Any) -> ca.SX:  # noqa: N802 - Modelica name
     if len(flows) != 1:
         raise ModelDefinitionError(f"actualStream({info['name']}): connector {conn._path} must "
                                    f"have exactly one flow variable, has {len(flows)}")
-    return ca.if_else(flows[0] > 0, inStream(x), ca.SX(x), True)
+    # relation-free (noEvent): the flow direction of actualStream never generates an event
+    return ca.if_else(lt_noevent(0.0, flows[0]), inStream(x), ca.SX(x), True)

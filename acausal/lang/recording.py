@@ -1,5 +1,5 @@
-"""Recording: where ``der()``, ``connect()``, ``inStream()`` and ``actualStream()`` put what
-they create.
+"""Recording: where ``der()``, ``connect()``, ``inStream()``, ``actualStream()`` and the
+event operators (``pre()``, ``initial()``, ``sample()``, ...) put what they create.
 
 The operators of the language do not compute anything on their own: ``der(x)`` needs the
 symbol ``der(x)`` of *this* model, ``connect(a, b)`` must be remembered until the connection
@@ -63,6 +63,13 @@ class Recorder:
     current : Component or None
         The component whose ``equations()`` are being evaluated (``connect()`` checks its
         arguments against it).
+    discrete : set of str
+        Names of the discrete variables (role ``discrete``).
+    pres : dict
+        ``pre()`` symbols created so far, by the name of the variable (role ``pre``).
+    flags : dict
+        The event flags created so far (``initial()``, ``terminal()``, ``sample()``) by name:
+        their symbol (role ``flag``), kind, and for samples start and interval.
     """
 
     def __init__(self) -> None:
@@ -71,6 +78,9 @@ class Recorder:
         self.instreams: dict[str, ca.SX] = {}
         self.connections: list[Connection] = []
         self.current: Component | None = None
+        self.pres: dict[str, ca.SX] = {}
+        self.discrete: set[str] = set()
+        self.flags: dict[str, dict[str, Any]] = {}
 
     def register(self, name: str, sym: ca.SX, info: dict[str, Any]) -> None:
         """Add the symbol ``sym`` called ``name``; a name can be registered only once."""

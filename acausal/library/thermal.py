@@ -12,10 +12,11 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-from acausal.connectors import HeatPort
+from acausal.connectors import HeatPort, RealInput, RealOutput
 from acausal.lang import Equation, Model, Parameter, Variable, der
 
-__all__ = ["HeatCapacitor", "ThermalConductor", "FixedTemperature", "FixedHeatFlow"]
+__all__ = ["HeatCapacitor", "ThermalConductor", "FixedTemperature", "FixedHeatFlow",
+           "PrescribedHeatFlow", "TemperatureSensor"]
 
 
 class HeatCapacitor(Model):
@@ -95,3 +96,36 @@ class FixedHeatFlow(Model):
 
     def equations(self) -> Iterator[Equation]:
         yield self.port.Q_flow == -self.Q_flow
+
+
+class PrescribedHeatFlow(Model):
+    """Heat source with the rate given by a signal: ``Q_flow.u`` [W] into the connected part.
+
+    Connectors
+        ``port``: :class:`HeatPort`; ``Q_flow``: :class:`RealInput` (a relay's output, ...).
+    States
+        none.
+    """
+
+    Q_flow = RealInput()
+    port = HeatPort()
+
+    def equations(self) -> Iterator[Equation]:
+        yield self.port.Q_flow == -self.Q_flow.u
+
+
+class TemperatureSensor(Model):
+    """Ideal temperature sensor: ``T.u`` is the port temperature [K]; no heat flows.
+
+    Connectors
+        ``port``: :class:`HeatPort`; ``T``: :class:`RealOutput`.
+    States
+        none.
+    """
+
+    port = HeatPort()
+    T = RealOutput()
+
+    def equations(self) -> Iterator[Equation]:
+        yield self.T.u == self.port.T
+        yield self.port.Q_flow == 0

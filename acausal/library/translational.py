@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from acausal.connectors import RealInput
 from acausal.connectors import TranslationalFlange as Flange
 from acausal.lang import Model, Parameter, Variable, der
+from acausal.library.hybrid import PartialFriction
 
 
 class Mass(Model):
@@ -81,3 +83,54 @@ class RigidRod(Model):
     def equations(self):
         yield self.flange_b.s == self.flange_a.s + self.L
         yield self.flange_a.f + self.flange_b.f == 0
+
+
+class Force(Model):
+    """Force given by the signal ``f.u`` [N] acting on the flange (positive direction)."""
+
+    f = RealInput()
+    flange = Flange()
+
+    def equations(self):
+        yield self.flange.f == -self.f.u
+
+
+class MassWithFriction(PartialFriction):
+    """Sliding mass with Coulomb friction and stiction against its (fixed) support.
+
+    After Modelica's ``MassWithStopAndFriction`` without the stops; the mode logic is
+    :class:`~acausal.library.hybrid.PartialFriction`. The friction force is ``f = F_prop·v
+    ± F_Coulomb`` while sliding and anything in ``[-F_Stiction, F_Stiction]`` while stuck:
+    the mass sticks while the applied force stays within the stiction limit and slides
+    otherwise, until its velocity returns to zero. ``v`` is a state in every mode (while
+    stuck the acceleration is zero).
+
+    Connectors
+        ``flange_a``, ``flange_b``: :class:`TranslationalFlange` (rigidly attached).
+    States
+        ``s`` [m], ``v`` [m/s].
+    Parameters
+        ``m`` [kg] (1), ``F_prop`` [N.s/m] (viscous, 0), ``F_Coulomb`` [N] (1),
+        ``F_Stiction`` [N] (1; must be at least ``F_Coulomb``).
+    """
+
+    m = Parameter(1.0, unit="kg", min=0.0)
+    F_prop = Parameter(0.0, unit="N.s/m", min=0.0, description="velocity dependent friction")
+    F_Coulomb = Parameter(1.0, unit="N", min=0.0, description="Coulomb friction force")
+    F_Stiction = Parameter(1.0, unit="N", min=0.0, description="maximum static friction force")
+    flange_a = Flange()
+    flange_b = Flange()
+    s = Variable(unit="m", state_select="prefer")
+    v = Variable(unit="m/s", state_select="prefer")
+    a = Variable(unit="m/s2")
+    f = Variable(unit="N", description="friction force (positive against v)")
+
+    def equations(self):
+        yield self.flange_a.s == self.s
+        yield self.flange_b.s == self.s
+        yield der(self.s) == self.v
+        yield der(self.v) == self.a
+        yield self.m * self.a == self.flange_a.f + self.flange_b.f - self.f
+        yield from self.friction_equations(self.v, self.a, self.F_Stiction)
+        yield self.f == self.friction_force(self.F_prop * self.v + self.F_Coulomb,
+                                            self.F_prop * self.v - self.F_Coulomb)

@@ -56,14 +56,17 @@ def _operating_point(problem: DAEProblem, at: Any, params: Mapping[str, float] |
             raise ValueError("the Result passed as `at` belongs to another problem")
         if not len(at.time):
             raise ValueError("the Result passed as `at` has no time points")
-        p = at.p if params is None else P.parameter_vector({**at.params, **params})
+        last = at.p if at._p_rows is None else at._p_rows[-1]  # hybrid: the final row's
+        p = last.copy()                                          # discrete entries
+        if params is not None:
+            p = P.parameter_vector({**P.parameter_dict(last), **params})
         t_op = float(at.time[-1]) if t is None else float(t)
         x = at.x[-1]
         z = at.z[-1] if P.n_z else np.zeros(0)
         if params is not None or t is not None:
             z = _solve_z(P, t_op, x, z, p)
         return t_op, x, z, p
-    p = P.parameter_vector(params)
+    p = _with_discrete_start(P, params)
     if at is None:
         t_op = 0.0 if t is None else float(t)
         x, z = initialize(P, p, t_op)
@@ -96,6 +99,19 @@ def _operating_point(problem: DAEProblem, at: Any, params: Mapping[str, float] |
             p[P._p_index[name]] = value
     z = _solve_z(P, t_op, x, z, p)
     return t_op, x, z, p
+
+
+def _with_discrete_start(P: DAEProblem, params: Mapping[str, float] | None) -> np.ndarray:
+    """The parameter vector with the discrete entries of a hybrid problem at their start
+    values (those named in `params` keep the given value)."""
+    p = P.parameter_vector(params)
+    ev = P.events
+    if ev is not None:
+        given = set(params or ())
+        for i, name in enumerate(P.p_names[ev.d_offset:ev.d_offset + ev.n_d]):
+            if name not in given:
+                p[ev.d_offset + i] = ev.d_start[i]
+    return p
 
 
 def _solve_z(P: DAEProblem, t: float, x: np.ndarray, guess: np.ndarray,
@@ -186,6 +202,15 @@ def linearize(problem: DAEProblem, at: Result | Mapping[str, float] | None = Non
         Time of the operating point (matters for time-varying models).
     name : str, optional
         System name (default: the problem's name).
+
+    Notes
+    -----
+    A hybrid problem (``problem.events``) is linearized in its continuous part, between
+    events: the discrete entries (discrete variables and frozen relations) are constants
+    at their current values, those of the final row of a Result given as `at`, otherwise
+    their start values (``problem.events.d_start``) unless `params` or `at` name them.
+    Zero crossings and time events play no part; a point on a switching surface gives
+    the linearization of the mode the discrete entries select.
 
     Returns
     -------

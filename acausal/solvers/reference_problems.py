@@ -13,10 +13,11 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from acausal.problem import DAEProblem
+from acausal.problem import DAEProblem, EventData
 
 __all__ = ["rc_circuit", "mass_spring_damper", "pendulum", "blow_up", "spring_chain",
-           "nan_at_start", "algebraic_only"]
+           "nan_at_start", "algebraic_only", "bouncing_ball", "sampled_hold", "thermostat",
+           "free_fall"]
 
 _E = ca.SX(0, 1)
 
@@ -149,3 +150,157 @@ def spring_chain(n: int = 50, *, k: float = 1.0, d: float = 0.1, m: float = 1.0,
                       x_start=x0, z_start=np.zeros(0), outputs={},
                       fixed={nm: float(v) for nm, v in zip(names, x0)}, name="chain")
     return prob, {"t": t, "x": x, "p": p, "ode": ode}
+
+
+# ---------------------------------------------------------------------- hybrid problems
+# What the compiler's event extraction produces, written by hand: the discrete entries
+# (discrete variables, then frozen relations) are the last parameters; ``update_d`` is one
+# event-iteration step with ``p`` holding the pre values; a relation ``a < b`` is frozen as
+# a condition with zero-crossing function ``a - b`` (true where it is negative).
+
+
+def _edge(new: ca.SX, pre: ca.SX) -> ca.SX:
+    return ca.logic_and(new, ca.logic_not(pre))
+
+
+def bouncing_ball(*, h0: float = 1.0, e: float = 0.8, g: float = 9.81,
+                  v_small: float = 1e-4) -> DAEProblem:
+    """A ball dropped from `h0` onto a floor, with restitution `e` (Modelica's BouncingBall).
+
+    ``der(h) = v``, ``der(v) = if flying then -g else 0``; ``when h < 0 then reinit(v,
+    -e * pre(v))``; ``flying = not (h <= 0 and v <= 0)`` (a discrete equation), so that the
+    ball comes to rest instead of chattering, and ``when not flying then reinit(v, 0)``
+    holds it there. An impact slower than `v_small` after restitution ends the bouncing
+    (``reinit(v, 0)``): the infinitely many bounces of the Zeno sequence stop at a finite,
+    solver-independent time, and the bounces before it follow the closed form.
+    Impacts: ``t1 = sqrt(2 h0 / g)``, ``t_{k+1} = t_k + 2 e^k v1 / g`` with ``v1 = g t1``;
+    they would accumulate at ``t1 + 2 e v1 / (g (1 - e))``.
+    """
+    t = ca.SX.sym("time")
+    h, v = ca.SX.sym("h"), ca.SX.sym("v")
+    p = ca.SX.sym("p", 6)
+    gp, ep, flying, c_lt, c_le, c_v = (p[i] for i in range(6))
+    new_lt, new_le, new_v = h < 0, h <= 0, v <= 0
+    new_flying = ca.logic_not(ca.logic_and(new_le, new_v))
+    impact = _edge(new_lt, c_lt)
+    at_rest = ca.logic_and(ca.logic_not(new_flying), flying)  # edge(not flying)
+    events = EventData(
+        d_names=["flying", "h < 0", "h <= 0", "v <= 0"], d_start=np.array([1.0, 0, 0, 0]),
+        d_offset=2, flags=ca.SX.sym("initial()"), flag_names=["initial()"],
+        zero=ca.vertcat(h, h, v), zero_names=["h < 0 in ball", "h <= 0 in ball",
+                                              "v <= 0 in ball"],
+        zero_condition=[1, 2, 3], samples=[], time_events=[],
+        update_d=ca.vertcat(new_flying, new_lt, new_le, new_v),
+        update_x=ca.vertcat(h, ca.if_else(impact, ca.if_else(ep * ca.fabs(v) > v_small,
+                                                             -ep * v, 0),
+                                          ca.if_else(at_rest, 0, v))))
+    return DAEProblem(
+        t=t, x=ca.vertcat(h, v), z=_E, p=p, ode=ca.vertcat(v, ca.if_else(flying, -gp, 0)),
+        alg=_E, x_names=["h", "v"], z_names=[],
+        p_names=["g", "e", "flying", "h < 0", "h <= 0", "v <= 0"],
+        p_values=np.array([g, e, 1.0, 0, 0, 0]), x_start=np.array([h0, 0.0]),
+        z_start=np.zeros(0), outputs={}, fixed={"h": h0, "v": 0.0}, name="BouncingBall",
+        events=events)
+
+
+def sampled_hold(*, interval: float = 0.1, start: float = 0.0) -> DAEProblem:
+    """``sample(start, interval)`` driving a counter and a zero-order hold of ``sin(t)``.
+
+    ``when sample(start, interval) then n = pre(n) + 1; y = sin(time)``; ``der(q) = y``.
+    At ``t_k = start + k interval``: ``n = k + 1``, ``y = sin(t_k)``, and ``q`` is the sum of
+    the held values times the elapsed time.
+    """
+    t, q = ca.SX.sym("time"), ca.SX.sym("q")
+    p = ca.SX.sym("p", 2)
+    n_pre, y_pre = p[0], p[1]
+    initial, smp = ca.SX.sym("initial()"), ca.SX.sym(f"sample({start:g}, {interval:g})")
+    fire = smp > 0.5
+    events = EventData(
+        d_names=["n", "y"], d_start=np.zeros(2), d_offset=0,
+        flags=ca.vertcat(initial, smp), flag_names=["initial()", f"sample({start:g}, "
+                                                                  f"{interval:g})"],
+        zero=_E, zero_names=[], zero_condition=[], samples=[(start, interval, 1)],
+        time_events=[],
+        update_d=ca.vertcat(ca.if_else(fire, n_pre + 1, n_pre),
+                            ca.if_else(fire, ca.sin(t), y_pre)),
+        update_x=q)
+    return DAEProblem(t=t, x=q, z=_E, p=p, ode=p[1], alg=_E, x_names=["q"], z_names=[],
+                      p_names=["n", "y"], p_values=np.zeros(2), x_start=np.zeros(1),
+                      z_start=np.zeros(0), outputs={}, fixed={"q": 0.0}, name="SampledHold",
+                      events=events)
+
+
+def thermostat(*, hysteresis: bool = True, dae: bool = False, T0: float = 290.0,
+               T_amb: float = 290.0, T_low: float = 295.0, T_high: float = 305.0,
+               P: float = 30.0, k: float = 1.0, C: float = 10.0) -> DAEProblem:
+    """An on/off thermostat: ``C der(T) = Q - k (T - T_amb)``.
+
+    With `hysteresis` (default): ``when T < T_low then on = true; elsewhen T > T_high then
+    on = false``, ``Q = if_else(on, P, 0)``. Heating approaches ``T_inf = T_amb + P/k`` and
+    cooling ``T_amb``, both with time constant ``tau = C / k``: from `T0` the heater is on
+    until ``T_high`` at ``t1 = tau ln((T_inf - T0) / (T_inf - T_high))``, off until
+    ``T_low`` after a further ``tau ln((T_high - T_amb) / (T_low - T_amb))``, on for
+    ``tau ln((T_inf - T_low) / (T_inf - T_high))``, and so on.
+
+    Without hysteresis the relation sits in the continuous equation: ``Q = if_else(T <
+    T_low, P, 0)`` (a frozen condition), which chatters once ``T`` reaches ``T_low``.
+    With `dae`, ``Q`` is an algebraic variable with the residual ``Q^3 + Q - (P^3 + P) on``
+    (so that the solvers re-solve it after each event).
+    """
+    t, T = ca.SX.sym("time"), ca.SX.sym("T")
+    p = ca.vertcat(ca.SX.sym("T_amb"), ca.SX.sym("P"), ca.SX.sym("k"), ca.SX.sym("C"),
+                   ca.SX.sym("T_low"), ca.SX.sym("T_high"), ca.SX.sym("on"),
+                   ca.SX.sym("T < T_low"), ca.SX.sym("T > T_high"))
+    Ta, Pp, kp, Cp, Tl, Th, on, c_low, c_high = (p[i] for i in range(9))
+    new_low, new_high = T < Tl, Th < T
+    if hysteresis:
+        new_on = ca.if_else(_edge(new_low, c_low), 1,
+                            ca.if_else(_edge(new_high, c_high), 0, on))
+        heat = on
+    else:
+        new_on = on
+        heat = c_low
+    flags = ca.SX.sym("initial()")
+    events = EventData(
+        d_names=["on", "T < T_low", "T > T_high"], d_start=np.zeros(3), d_offset=6,
+        flags=flags, flag_names=["initial()"], zero=ca.vertcat(T - Tl, Th - T),
+        zero_names=["T < T_low in thermostat", "T > T_high in thermostat"],
+        zero_condition=[1, 2], samples=[], time_events=[],
+        update_d=ca.vertcat(new_on, new_low, new_high), update_x=T)
+    common = dict(t=t, x=T, p=p, x_names=["T"],
+                  p_names=["T_amb", "P", "k", "C", "T_low", "T_high", "on", "T < T_low",
+                           "T > T_high"],
+                  p_values=np.array([T_amb, P, k, C, T_low, T_high, 0, 0, 0]),
+                  x_start=np.array([T0]), fixed={"T": T0}, events=events,
+                  name="Thermostat")
+    if dae:
+        Q = ca.SX.sym("Q")
+        return DAEProblem(z=Q, ode=(Q - kp * (T - Ta)) / Cp,
+                          alg=Q**3 + Q - (Pp**3 + Pp) * heat, z_names=["Q"],
+                          z_start=np.array([P]), outputs={},
+                          residual_names=["heater power"], **common)
+    Q = Pp * heat
+    return DAEProblem(z=_E, ode=(Q - kp * (T - Ta)) / Cp, alg=_E, z_names=[],
+                      z_start=np.zeros(0), outputs={"Q": Q}, **common)
+
+
+def free_fall(*, h0: float = 1.0, g: float = 9.81, terminate: bool = True,
+              v_max: float = 100.0, level: str = "error") -> DAEProblem:
+    """A ball falling from `h0`: ``when h < 0 then terminate("the ball hit the ground")``
+    (at ``t = sqrt(2 h0 / g)``), and ``assert(v > -v_max, ..., level)``."""
+    t = ca.SX.sym("time")
+    h, v = ca.SX.sym("h"), ca.SX.sym("v")
+    c = ca.SX.sym("h < 0")
+    new_c = h < 0
+    hit = _edge(new_c, c) if terminate else ca.SX(0)
+    events = EventData(
+        d_names=["h < 0"], d_start=np.zeros(1), d_offset=0, flags=ca.SX.sym("initial()"),
+        flag_names=["initial()"], zero=h, zero_names=["h < 0 in ball"], zero_condition=[0],
+        samples=[], time_events=[], update_d=new_c, update_x=ca.vertcat(h, v),
+        terminate=hit, terminate_messages=["the ball hit the ground"],
+        asserts=-v_max < v, assert_messages=[f"the ball is faster than {v_max:g} m/s"],
+        assert_levels=[level])
+    return DAEProblem(t=t, x=ca.vertcat(h, v), z=_E, p=c, ode=ca.vertcat(v, -g), alg=_E,
+                      x_names=["h", "v"], z_names=[], p_names=["h < 0"],
+                      p_values=np.zeros(1), x_start=np.array([h0, 0.0]), z_start=np.zeros(0),
+                      outputs={}, fixed={"h": h0, "v": 0.0}, name="FreeFall", events=events)

@@ -10,6 +10,7 @@ computed on first access from its CasADi expression, vectorized over the time gr
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -23,7 +24,30 @@ if TYPE_CHECKING:
     from acausal.solvers.initialization import InitializationInfo
     from acausal.solvers.problem_functions import ProblemFunctions
 
-__all__ = ["Result"]
+__all__ = ["Result", "EventRecord"]
+
+
+@dataclass
+class EventRecord:
+    """One event of a hybrid simulation (an entry of :attr:`Result.events`).
+
+    Attributes
+    ----------
+    time : float
+        When it happened.
+    kind : {"initial", "state", "time", "terminal"}
+        The start event, a zero crossing located by the root finder, a scheduled time
+        event (``sample``, ``time >= t0``), or the final event.
+    name : str
+        Which crossing(s) or time event(s), as written in the model.
+    changes : dict of str to (float, float)
+        Discrete entries and states (``reinit``) that changed: name -> (before, after).
+    """
+
+    time: float
+    kind: str
+    name: str
+    changes: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
 class Result:
@@ -48,13 +72,19 @@ class Result:
         Solver statistics (see :func:`~acausal.solvers.simulate`).
     initialization : InitializationInfo, optional
         What the initialization did.
-    status : {"success", "interrupted", "failed"}
+    status : {"success", "interrupted", "failed", "terminated"}
         ``"interrupted"``: stopped by Ctrl-C; ``"failed"``: partial result of a solver
-        failure (attached to the :class:`~acausal.errors.SolverError`).
+        failure (attached to the :class:`~acausal.errors.SolverError`); ``"terminated"``:
+        a ``terminate()`` of a hybrid model ended the run (its message in `message`).
     message : str
         Why the result is partial, if it is.
     z_provider : callable, optional
         ``() -> z`` array, called once when z is first needed.
+    p_rows : numpy.ndarray, optional
+        Hybrid runs: the parameter vector of every row, shape ``(len(time), n_p)`` (the
+        discrete entries change at events); None when `p` holds for every row.
+    events : list of EventRecord, optional
+        Hybrid runs: the events, in order.
 
     Attributes
     ----------
@@ -64,6 +94,11 @@ class Result:
     interrupted : bool
         True when the simulation was stopped by Ctrl-C; the result then ends at the last
         completed output point.
+    events : list of EventRecord
+        The events of a hybrid run (empty for a continuous model). At each event other
+        than the initial one, `time` holds the event time twice: the left limit (before
+        the event iteration) then the right limit (after it), as Modelica tools write
+        them; ``to_pandas`` keeps both rows (a non-unique time index).
 
     Examples
     --------
@@ -76,7 +111,9 @@ class Result:
                  x: np.ndarray, z: np.ndarray | None, p: np.ndarray, *,
                  stats: dict[str, Any] | None = None,
                  initialization: InitializationInfo | None = None, status: str = "success",
-                 message: str = "", z_provider: Callable[[], np.ndarray] | None = None) -> None:
+                 message: str = "", z_provider: Callable[[], np.ndarray] | None = None,
+                 p_rows: np.ndarray | None = None,
+                 events: list[EventRecord] | None = None) -> None:
         self.problem = problem
         self._fns = functions
         self.time = np.asarray(time, dtype=float)
@@ -85,6 +122,8 @@ class Result:
                                                                         problem.n_z)
         self._z_provider = z_provider
         self._p = np.asarray(p, dtype=float)
+        self._p_rows = None if p_rows is None else np.asarray(p_rows, float)
+        self.events: list[EventRecord] = list(events or [])
         self.stats: dict[str, Any] = dict(stats or {})
         self.initialization = initialization
         self.status = status
@@ -150,6 +189,10 @@ class Result:
                 self._z_provider = None
         return self._z
 
+    def _pmat(self) -> np.ndarray:
+        """The parameters for a mapped evaluation: one column, or one per row (hybrid)."""
+        return self._p if self._p_rows is None else self._p_rows.T
+
     def _unknown(self, name: str) -> UnknownNameError:
         return UnknownNameError(f"no variable {name!r} in the result of {self.problem.name}",
                                 path=self.problem.name, name=name,
@@ -170,7 +213,8 @@ class Result:
             elif kind == "z":
                 val = self._zarr()[:, i].copy()
             else:
-                val = np.full(n, self._p[i])
+                val = (np.full(n, self._p[i]) if self._p_rows is None
+                       else self._p_rows[:, i].copy())
         elif n == 0:
             val = np.zeros(0)
         else:
@@ -178,7 +222,7 @@ class Result:
             z = (self._zarr() if self._fns.depends_on_z(name)
                  else np.zeros((n, self.problem.n_z)))
             with np.errstate(all="ignore"):
-                val = np.asarray(f.map(n)(self.time[None, :], self._x.T, z.T, self._p)
+                val = np.asarray(f.map(n)(self.time[None, :], self._x.T, z.T, self._pmat())
                                  ).ravel()
         self._values[name] = val
         return val
@@ -221,7 +265,7 @@ class Result:
         f = self._fns.outputs_all()
         z = self._zarr() if self.problem.n_z else np.zeros((n, 0))
         with np.errstate(all="ignore"):
-            vals = np.asarray(f.map(n)(self.time[None, :], self._x.T, z.T, self._p))
+            vals = np.asarray(f.map(n)(self.time[None, :], self._x.T, z.T, self._pmat()))
         for k, nm in enumerate(self.problem.outputs):
             self._values.setdefault(nm, vals[k].copy())
 

@@ -11,7 +11,8 @@ Modules, one per kind of fault:
 * :mod:`.definition` - mistakes in writing models (connect, equations, der, names);
 * :mod:`.parameters` - overrides and parameter values (compile time and simulate time);
 * :mod:`.runtime` - initialization, evaluation and solver failures;
-* :mod:`.api` - misuse of the compiled model, results, statistics and the command line.
+* :mod:`.api` - misuse of the compiled model, results, statistics and the command line;
+* :mod:`.events` - mistakes in hybrid models (when, reinit, pre, sample, if-equations).
 
 Source lines are computed from the classes themselves (:func:`decl_line`, :func:`eq_line`,
 :func:`class_line`), so editing a module does not break the expectations.
@@ -122,10 +123,10 @@ def eq_line(cls: type, text: str) -> str:
 
 
 def _collect() -> list[Case]:
-    from tests.bad_models import api, definition, parameters, runtime, structural
+    from tests.bad_models import api, definition, events, parameters, runtime, structural
 
     cases: list[Case] = []
-    for mod in (structural, definition, parameters, runtime, api):
+    for mod in (structural, definition, parameters, runtime, api, events):
         cases.extend(mod.CASES)
     return cases
 

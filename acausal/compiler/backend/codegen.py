@@ -12,6 +12,12 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from acausal.compiler.backend.events import (
+    event_data,
+    event_expressions,
+    known_parameters,
+    start_conditions,
+)
 from acausal.compiler.structure.causal import CausalSystem
 from acausal.errors import ModelDefinitionError
 from acausal.problem import DAEProblem
@@ -56,8 +62,14 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
     params = list(flat.parameters)
     p_syms = [p.symbol for p in params] + [i.symbol for i in flat.inputs]
     p_names = [p.name for p in params] + [i.name for i in flat.inputs]
-    p_values = np.array([p.value for p in params] +
-                        [i.start if i.start is not None else 0.0 for i in flat.inputs], float)
+    p_values = [p.value for p in params] + [i.start if i.start is not None else 0.0
+                                             for i in flat.inputs]
+    ev = cs.events
+    known = known_parameters(ev) if ev is not None else []
+    d_offset = len(p_syms)
+    p_syms += [k.symbol for k in known]
+    p_names += [k.name for k in known]
+    p_values = np.array(p_values + [k.value for k in known], float)
     p = ca.vertcat(*p_syms) if p_syms else ca.SX(0, 1)
 
     ode = []
@@ -75,17 +87,29 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
         out_names.append(name)
         out_exprs.append(el.expr)
     init_res = [r.residual for r in cs.reduced.initial_equations]
+    ev_exprs, layout = event_expressions(ev) if ev is not None else ([], None)
+    if ev_exprs and cs.reduced.eliminated:
+        # the event expressions are in flat symbols: eliminated variables first
+        names = list(cs.reduced.eliminated)
+        ev_exprs = ca.vertsplit(ca.substitute(
+            ca.vertcat(*ev_exprs),
+            ca.vertcat(*[cs.reduced.eliminated[n].variable.symbol for n in names]),
+            ca.vertcat(*[cs.reduced.eliminated[n].expr for n in names])))
 
     n_ode, n_alg, n_out = len(ode), len(alg), len(out_exprs)
-    exprs = ode + alg + out_exprs + init_res
+    n_init = len(init_res)
+    exprs = ode + alg + out_exprs + init_res + ev_exprs
     if assigned_syms and exprs:
         exprs = ca.substitute_inplace(assigned_syms, assigned_defs, exprs, False)[1]
     exprs = list(exprs)
     ode_e = exprs[:n_ode]
     alg_e = exprs[n_ode:n_ode + n_alg]
     out_e = exprs[n_ode + n_alg:n_ode + n_alg + n_out]
-    init_e = exprs[n_ode + n_alg + n_out:]
+    init_e = exprs[n_ode + n_alg + n_out:n_ode + n_alg + n_out + n_init]
+    ev_e = exprs[n_ode + n_alg + n_out + n_init:]
     outputs = dict(zip(out_names, out_e))
+    for k in known[:len(ev.discrete) if ev is not None else 0]:
+        outputs.setdefault(k.name, k.symbol)
     for prm, sym in zip(params, p_syms):
         outputs.setdefault(prm.name, sym)
     for i in flat.inputs:
@@ -113,11 +137,18 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
         else:
             guesses[name] = float(var.start)
 
-    return DAEProblem(
+    x_names = [g.variables[v].name for v in states]
+    events = (event_data(ev, ev_e, layout, x, x_names, d_offset)
+              if ev is not None and not ev.empty else None)
+    if events is not None:
+        _check_free(list(ev_e), x, z, p, flat.time, "the event equations",
+                    extra=events.flags)
+    n_known = len(known)
+    problem = DAEProblem(
         t=flat.time, x=x, z=z, p=p,
         ode=ca.vertcat(*ode_e) if ode_e else ca.SX(0, 1),
         alg=ca.vertcat(*alg_e) if alg_e else ca.SX(0, 1),
-        x_names=[g.variables[v].name for v in states],
+        x_names=x_names,
         z_names=[g.variables[v].name for v in z_idx],
         p_names=p_names, p_values=p_values,
         x_start=np.array([start_of(g.variables[v]) for v in states], float),
@@ -131,19 +162,25 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
         residual_names=residual_names, block_of_z=block_of_z,
         name=flat.name,
         p_min=np.array([p.min if p.min is not None else -np.inf for p in params] +
-                       [-np.inf] * len(flat.inputs), float),
+                       [-np.inf] * (len(flat.inputs) + n_known), float),
         p_max=np.array([p.max if p.max is not None else np.inf for p in params] +
-                       [np.inf] * len(flat.inputs), float),
+                       [np.inf] * (len(flat.inputs) + n_known), float),
+        events=events,
         initial_equation_names=[f"{r.origin.label or r.origin.lhs} in "
                                 f"{r.origin.component or '<top>'}"
                                 for r in cs.reduced.initial_equations],
     )
+    start_conditions(problem)
+    return problem
 
 
-def _check_free(exprs: list[ca.SX], x, z, p, t, what: str) -> None:
+def _check_free(exprs: list[ca.SX], x, z, p, t, what: str, extra: ca.SX | None = None
+                ) -> None:
     if not exprs:
         return
     allowed = {s.name() for s in ca.symvar(ca.vertcat(x, z, p, t))}
+    if extra is not None and extra.numel():
+        allowed |= {s.name() for s in ca.symvar(extra)}
     free = [s.name() for s in ca.symvar(ca.vertcat(*exprs)) if s.name() not in allowed]
     if free:  # pragma: no cover - a compiler bug, never a user error
         raise ModelDefinitionError(f"internal: {what} still contain unresolved symbols "

@@ -49,7 +49,36 @@ def report(cs: CausalSystem, component: str = "") -> str:
                        f"{_short(o.source)})")
         for e, v in t.inner:
             out.append(f"      inner: {g.variables[v].name} := from {s.eq_names[e]}")
+    out += _events_report(cs, component)
     return "\n".join(out)
+
+
+def _events_report(cs: CausalSystem, component: str) -> list[str]:
+    """Zero crossings, time events and the sorted event-iteration step (nothing for a
+    continuous model)."""
+    from acausal.compiler.frontend.events import condition_name
+
+    ev = cs.events
+    if ev is None or ev.empty:
+        return []
+    out = ["", "Zero crossings (state events):"]
+    out += [f"  {condition_name(c)}" for c in ev.state_conditions
+            if in_subtree(c.component, component)] or ["  none"]
+    out.append("Time events:")
+    times = [f"  at t = {t0:g}: {condition_name(c)}" for c, t0 in ev.time_conditions
+             if in_subtree(c.component, component)]
+    times += [f"  {f.name} (every {f.interval:g} from {f.start or 0.0:g}; "
+              f"{f.component or '<top>'}, {_short(f.source)})" for f in ev.flags
+              if f.kind == "sample" and in_subtree(f.component, component)]
+    out += times or ["  none"]
+    out.append("Discrete updates at events (sorted):")
+    out += [f"  {a.variable.name} := from {a.origin}" for a in ev.assignments
+            if in_subtree(a.variable.component, component)] or ["  none"]
+    if ev.reinits:
+        out.append("Reinit:")
+        out += [f"  reinit({r.variable}) ({r.component or '<top>'}, {_short(r.source)})"
+                for r in ev.reinits if in_subtree(r.component, component)]
+    return out
 
 
 def plot_incidence(cs: CausalSystem, ax: Any = None, component: str = ""):

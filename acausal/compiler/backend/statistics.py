@@ -48,6 +48,11 @@ class Statistics:
     index: int = 0
     solvability: dict[str, int] = field(default_factory=dict)
     solvability_rule: str = "permissive"
+    zero_crossings: int = 0
+    time_events: int = 0
+    discrete_variables: int = 0
+    when_clauses: int = 0
+    discrete_assignments: int = 0
     timings: dict[str, float] = field(default_factory=dict)
     _cs: CausalSystem | None = field(default=None, repr=False, compare=False)
 
@@ -103,6 +108,12 @@ class Statistics:
         if self.solvability:
             lines.append(f"  Solvability rule '{self.solvability_rule}': " + ", ".join(
                 f"{k} {v}" for k, v in sorted(self.solvability.items())))
+        if self.zero_crossings or self.time_events or self.discrete_variables:
+            lines += [f"  Number of zero crossings: {self.zero_crossings}",
+                      f"  Number of time events: {self.time_events}",
+                      f"  Discrete variables: {self.discrete_variables} ("
+                      f"{self.discrete_assignments} assigned at events, in "
+                      f"{self.when_clauses} when clauses and the discrete equations)"]
         return "\n".join(lines)
 
     def as_dict(self) -> dict:
@@ -160,6 +171,15 @@ def compute(cs: CausalSystem, path: str = "", exclude: tuple[str, ...] = ()) -> 
              if inside(g.origins[e].component, path)}
     index = (1 + max(diffs.values())) if diffs else (pres.index if pres and not path else
                                                       min(pres.index, 1) if pres else 0)
+    ev = cs.events
+    zc = te = nd = nw = na = 0
+    if ev is not None:
+        zc = sum(1 for c in ev.state_conditions if inside(c.component, path))
+        te = (sum(1 for c, _ in ev.time_conditions if inside(c.component, path)) +
+              sum(1 for f in ev.flags if f.kind == "sample" and inside(f.component, path)))
+        nd = sum(1 for v in ev.discrete if inside(v.component, path))
+        nw = sum(1 for w in ev.whens if inside(w.component, path))
+        na = sum(1 for a in ev.assignments if inside(a.variable.component, path))
     return Statistics(
         component=path, states=len(state_names), time_varying=tv, alias=alias,
         constant_variables=const, parameters=params, equations=n_eq,
@@ -168,4 +188,6 @@ def compute(cs: CausalSystem, path: str = "", exclude: tuple[str, ...] = ()) -> 
         dummy_derivatives=dummies,
         differentiated_equations=sum(diffs.values()),
         index=index, solvability=kinds,
-        solvability_rule=cs.options.solvability, timings=dict(cs.timings), _cs=cs)
+        solvability_rule=cs.options.solvability, zero_crossings=zc, time_events=te,
+        discrete_variables=nd, when_clauses=nw, discrete_assignments=na,
+        timings=dict(cs.timings), _cs=cs)

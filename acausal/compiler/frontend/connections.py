@@ -13,6 +13,9 @@ either as an *inside* connector (a connector of a sub-component) or as an *outsi
 
 A connector that is not connected as an inside connector anywhere forms a set of its own: its
 flows are zero and ``inStream`` of its stream variables is its own outflow value.
+
+No connection equation contains a relation (the positive part is ``smooth_max``), so
+connections never generate events (issue 12).
 """
 
 from __future__ import annotations

@@ -8,9 +8,12 @@ records modifications. Elaboration is the compiler's first pass:
    symbol per scalar parameter and variable, the modifications resolved (an outer
    modification wins over an inner one, ``lambda parent: ...`` bindings are evaluated on the
    parent), structural parameters set before ``setup()`` runs;
-2. :func:`collect_equations` runs every model's ``equations()`` and ``initial_equations()``
+2. :func:`~acausal.compiler.frontend.collect.collect_equations` runs every model's ``equations()`` and ``initial_equations()``
    and turns what they return or yield into scalar :class:`RawEquation` records with the
-   component path, class and source line that produced each.
+   component path, class and source line that produced each; the hybrid items (issue 12:
+   discrete equations, when clauses, asserts) are checked and kept apart
+   (:func:`collect_items`), and ``pre()`` of a continuous variable outside a when body and a
+   discrete variable assigned twice are reported with the component and line.
 
 :func:`elaborate_model` does both and returns an :class:`Elaboration`. All symbols and the
 ``der()``/``inStream()``/``connect()`` records go to one :class:`~acausal.lang.Recorder`,
@@ -33,6 +36,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from acausal.compiler.frontend.collect import RawEquation, collect_equations, collect_items
+from acausal.compiler.frontend.flat import FlatAssert, FlatWhen
 from acausal.errors import (
     ModelDefinitionError,
     ParameterError,
@@ -43,12 +48,11 @@ from acausal.lang.components import Component, ComponentArray, Connector, Model
 from acausal.lang.declarations import (
     ArrayDecl,
     Constant,
-    Equation,
     Parameter,
     StructuralParameter,
     Variable,
 )
-from acausal.lang.recording import Connection, Recorder, recording
+from acausal.lang.recording import Recorder, recording
 
 _MISSING = object()
 
@@ -320,10 +324,19 @@ def _make_variable(inst: Component, rec: Recorder, name: str, d: Variable, local
             except (TypeError, ValueError) as exc:
                 raise ParameterError(f"{ename}: start value {start!r} is not a number",
                                      path=ename, value=start) from exc
-        info = {"role": "variable", "kind": d.kind, "component": inst._path, "decl": d,
+        discrete = d.kind == "discrete"
+        if discrete and isinstance(inst, Connector):
+            raise ModelDefinitionError(f"{full} at {d._source}: a Discrete variable cannot be "
+                                       "a connector member")
+        if discrete and start is None:
+            start = 0.0
+        info = {"role": "discrete" if discrete else "variable", "kind": d.kind,
+                "component": inst._path, "decl": d,
                 "name": ename, "start": start, "source": d._source, "member": name,
                 "connector": inst if isinstance(inst, Connector) else None}
         rec.register(ename, s, info)
+        if discrete:
+            rec.discrete.add(ename)
         syms.append(s)
         if isinstance(inst, Connector):
             inst._conn_members.setdefault(name, {"decl": d, "symbols": []})
@@ -474,133 +487,6 @@ def _broadcast(value: Any, shape: tuple[int, ...], index: tuple[int, ...]) -> An
 
 
 # --------------------------------------------------------------------------------------
-# Equation collection
-# --------------------------------------------------------------------------------------
-
-
-@dataclass
-class RawEquation:
-    """An equation as collected from a component, before flattening bookkeeping."""
-
-    lhs: ca.SX
-    rhs: ca.SX
-    component: str
-    cls: str
-    source: str
-    name: str = ""
-
-
-def _class_of(qualname: str) -> str:
-    """``f.<locals>.Valve.equations`` -> ``Valve``."""
-    parts = qualname.split(".")
-    return parts[-2] if len(parts) >= 2 else parts[0]
-
-
-def _innermost_frame(gen: Any) -> Any:
-    """The frame of the innermost generator a ``yield from`` chain is suspended in."""
-    frame = gen.gi_frame
-    sub = getattr(gen, "gi_yieldfrom", None)
-    while sub is not None and hasattr(sub, "gi_frame") and sub.gi_frame is not None:
-        frame = sub.gi_frame
-        sub = getattr(sub, "gi_yieldfrom", None)
-    return frame
-
-
-def collect_equations(inst: Model, method: str, recorder: Recorder) -> list[RawEquation]:
-    """Run ``inst.equations()`` (or ``initial_equations``) and turn its items into equations.
-
-    ``recorder`` (the one ``inst`` was elaborated with) is active meanwhile, with ``inst`` as
-    its current component, so that ``der()``, ``connect()`` and ``inStream()`` record in it.
-    """
-    with recording(recorder):
-        return _collect(inst, method, recorder)
-
-
-def _collect(inst: Model, method: str, recorder: Recorder) -> list[RawEquation]:
-    out: list[RawEquation] = []
-    fn = getattr(type(inst), method)
-    code = fn.__code__
-    default_src = f"{code.co_filename}:{code.co_firstlineno}"
-    prev = recorder.current
-    recorder.current = inst
-    try:
-        result = getattr(inst, method)()
-        if inspect.isgenerator(result):
-            gen = result
-            while True:
-                try:
-                    item = next(gen)
-                except StopIteration:
-                    break
-                frame = _innermost_frame(gen)
-                if frame is not None:
-                    src = f"{frame.f_code.co_filename}:{frame.f_lineno}"
-                    cls = _class_of(frame.f_code.co_qualname)
-                else:
-                    src, cls = default_src, type(inst).__name__
-                _add_items(out, item, inst, cls, src)
-        elif result is None:
-            pass
-        else:
-            _add_items(out, result, inst, _class_of(code.co_qualname), default_src)
-    except (ModelDefinitionError, ParameterError):
-        raise
-    except Exception as exc:
-        raise ModelDefinitionError(
-            f"error while evaluating {type(inst).__name__}.{method}() of "
-            f"{inst._path or '<top>'}: {type(exc).__name__}: {exc}") from exc
-    finally:
-        recorder.current = prev
-    return out
-
-
-def _add_items(out: list[RawEquation], item: Any, inst: Model, cls: str, src: str) -> None:
-    """Append the scalar equations of one item returned or yielded by ``equations()``
-    (an equation, an ``Eq``, a list of them; ``connect()`` results and None are skipped)."""
-    if isinstance(item, Connection) or item is None:
-        return
-    if isinstance(item, (list, tuple)):
-        for i in item:
-            _add_items(out, i, inst, cls, src)
-        return
-    if isinstance(item, Equation):
-        lhs, rhs = ca.SX(item.lhs), ca.SX(item.rhs)
-        if lhs.shape != rhs.shape and not (lhs.is_scalar() or rhs.is_scalar()):
-            raise ModelDefinitionError(f"equation {item.name or ''} in {inst._path or '<top>'} "
-                                       f"at {src}: shapes {lhs.shape} and {rhs.shape} differ")
-        diff = lhs - rhs
-        n = diff.numel()
-        lhs = ca.repmat(lhs, *diff.shape) if lhs.is_scalar() and n > 1 else lhs
-        rhs = ca.repmat(rhs, *diff.shape) if rhs.is_scalar() and n > 1 else rhs
-        for k in range(n):
-            nm = item.name if n == 1 else f"{item.name}[{k}]" if item.name else ""
-            out.append(RawEquation(ca.vec(lhs)[k], ca.vec(rhs)[k], inst._path, cls, src, nm))
-        return
-    if isinstance(item, bool) or isinstance(item, (np.bool_,)):
-        raise ModelDefinitionError(
-            f"equation in {inst._path or '<top>'} ({cls}) at {src} evaluated to the constant "
-            f"{bool(item)}: both sides are numbers or identical expressions, so it determines "
-            "nothing. Use Eq(lhs, rhs) if a side is a plain number.")
-    if isinstance(item, (ca.SX, ca.DM)):
-        item = item if isinstance(item, ca.SX) else ca.SX(item)
-        elems = [item] if item.is_scalar() else ca.vertsplit(ca.vec(item))
-        for e in elems:
-            if e.is_constant():
-                raise ModelDefinitionError(
-                    f"equation in {inst._path or '<top>'} ({cls}) at {src} simplified to the "
-                    f"constant {float(e)}: both sides are identical or numeric.")
-            if e.op() != ca.OP_EQ:
-                raise ModelDefinitionError(
-                    f"item in {inst._path or '<top>'} ({cls}) at {src} is not an equation: "
-                    f"{e} (write lhs == rhs)")
-            out.append(RawEquation(e.dep(0), e.dep(1), inst._path, cls, src))
-        return
-    raise ModelDefinitionError(
-        f"{type(inst).__name__}.equations() of {inst._path or '<top>'} at {src} produced "
-        f"{item!r} ({type(item).__name__}), which is not an equation or connect()")
-
-
-# --------------------------------------------------------------------------------------
 # The elaboration pass
 # --------------------------------------------------------------------------------------
 
@@ -660,7 +546,9 @@ class Elaboration:
 
     ``equations`` and ``initial_equations`` are in instance-tree order (:func:`walk`), each
     model's in the order it wrote them; ``per_component`` counts each model's own equations
-    (the local balance check compares them with its unknowns). The connection equations are
+    (the local balance check compares them with its unknowns; a discrete equation counts one,
+    a when clause one per discrete variable it assigns). ``discrete_equations``, ``whens``
+    and ``asserts`` are the hybrid items (not in ``equations``). The connection equations are
     not here: :mod:`acausal.compiler.frontend.connections` builds them from
     ``recorder.connections``.
     """
@@ -670,6 +558,9 @@ class Elaboration:
     equations: list[RawEquation] = field(default_factory=list)
     initial_equations: list[RawEquation] = field(default_factory=list)
     per_component: dict[str, int] = field(default_factory=dict)
+    discrete_equations: list[RawEquation] = field(default_factory=list)
+    whens: list[FlatWhen] = field(default_factory=list)
+    asserts: list[FlatAssert] = field(default_factory=list)
 
 
 def elaborate_model(model: Component | type, overrides: Mapping[str, Any] | None = None
@@ -682,11 +573,66 @@ def elaborate_model(model: Component | type, overrides: Mapping[str, Any] | None
         for c in walk(top):
             if not isinstance(c, Model):
                 continue
-            eqs = collect_equations(c, "equations", rec)
-            out.per_component[c._path] = len(eqs)
-            out.equations.extend(eqs)
+            items = collect_items(c, "equations", rec)
+            # Modelica's count: a discrete equation is one equation, a when clause one per
+            # variable it assigns
+            out.per_component[c._path] = (len(items.equations) + len(items.discrete_equations)
+                                          + sum(len(w.assigned()) for w in items.whens))
+            out.equations.extend(items.equations)
+            out.discrete_equations.extend(items.discrete_equations)
+            out.whens.extend(items.whens)
+            out.asserts.extend(items.asserts)
             out.initial_equations.extend(collect_equations(c, "initial_equations", rec))
+        _check_pre_outside_when(out, rec)
+        _check_single_assignment(out)
     return out
+
+
+def _check_single_assignment(el: Elaboration) -> None:
+    """Each discrete variable is assigned by at most one when clause or discrete equation
+    (Modelica's single-assignment rule): raise naming both places otherwise."""
+    seen: dict[str, str] = {}
+
+    def place(comp: str, cls: str, src: str, what: str) -> str:
+        return f"{what} in {comp or '<top>'} ({cls}) at {src}"
+
+    items = [(e.lhs.name(), place(e.component, e.cls, e.source, "a discrete equation"))
+             for e in el.discrete_equations]
+    items += [(n, place(w.component, w.cls, w.source, "a when clause"))
+              for w in el.whens for n in w.assigned()]
+    for name, where in items:
+        if name in seen:
+            raise ModelDefinitionError(
+                f"the discrete variable {name} is assigned twice: by {seen[name]} and by "
+                f"{where} (a discrete variable is assigned by one when clause or one "
+                "discrete equation)")
+        seen[name] = where
+
+
+def _check_pre_outside_when(el: Elaboration, rec: Recorder) -> None:
+    """``pre()`` of a continuous variable is allowed only in when bodies: raise
+    :class:`ModelDefinitionError` naming the variable, component and line where it is used
+    elsewhere (an equation, a discrete equation, an assert or a when condition)."""
+    cont = {f"pre({n})": n for n in rec.pres if rec.by_name[f"pre({n})"]["continuous"]}
+    if not cont:
+        return
+    syms = ca.vertcat(*[rec.by_name[p]["symbol"] for p in cont])
+    where: list[tuple[Any, str, str, str]] = []
+    where += [(e.rhs - e.lhs, e.component, e.cls, e.source)
+              for e in el.equations + el.discrete_equations + el.initial_equations]
+    where += [(a.condition, a.component, "", a.source) for a in el.asserts]
+    where += [(c, w.component, w.cls, w.source) for w in el.whens for b in w.branches
+              for c in b.conditions]
+    for expr, comp, cls, src in where:
+        expr = ca.SX(expr)
+        if not ca.depends_on(expr, syms):
+            continue
+        name = next(cont[s.name()] for s in ca.symvar(expr) if s.name() in cont)
+        in_cls = f" ({cls})" if cls else ""
+        raise ModelDefinitionError(
+            f"equation in {comp or '<top>'}{in_cls} at {src}: pre({name}) of the continuous "
+            f"variable {name} is only allowed inside when (in the body of a when clause); "
+            f"outside, use {name} itself, or declare {name} Discrete(...)")
 
 
 def check_instantiable(model: Component) -> None:

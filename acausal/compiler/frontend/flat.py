@@ -3,7 +3,9 @@
 A :class:`FlatSystem` lists every scalar unknown (:class:`FlatVariable`) with its kind, start
 value and origin, every scalar equation (:class:`FlatEquation`) as ``lhs == rhs`` with the
 component path and source line that produced it, and the parameters (:class:`FlatParameter`)
-with their values. These are plain records: built by :mod:`acausal.compiler.frontend.flatten`
+with their values, and the hybrid part (discrete variables, event flags, when clauses,
+discrete equations, asserts: :class:`FlatFlag`, :class:`FlatWhen`, :class:`FlatAssert`). These
+are plain records: built by :mod:`acausal.compiler.frontend.flatten`
 (and :mod:`~acausal.compiler.frontend.connections` for the connection equations), read by
 alias elimination and the structural passes.
 """
@@ -24,7 +26,7 @@ class FlatVariable:
 
     name: str
     symbol: ca.SX
-    kind: str  # variable, potential, flow, stream, input, output, derivative, instream
+    kind: str  # variable, potential, flow, stream, input, output, derivative, instream, discrete
     component: str
     source: str = ""
     start: float | None = None
@@ -36,6 +38,7 @@ class FlatVariable:
     state_priority: float = 0.0
     derivative_of: str | None = None
     start_given: bool = False
+    discrete_kind: str = ""  # kind "discrete": "real", "integer" or "boolean"
 
 
 @dataclass
@@ -89,6 +92,83 @@ def _short(source: str) -> str:
 
 
 @dataclass
+class FlatFlag:
+    """An event flag: ``initial()``, ``terminal()`` or one ``sample(start, interval)``.
+
+    A flag is 1 only in the first iteration of its event (the start event, the final event,
+    each sample instant ``start + k*interval``), else 0. ``start``/``interval`` are numbers
+    (parameters evaluated at their values when the model was flattened).
+    """
+
+    name: str
+    symbol: ca.SX
+    kind: str  # "initial" | "terminal" | "sample"
+    start: float | None = None
+    interval: float | None = None
+    component: str = ""
+    source: str = ""
+
+
+@dataclass
+class FlatCondition:
+    """A relation ``lhs < rhs`` (``op`` OP_LT) or ``lhs <= rhs`` (OP_LE) written outside
+    ``noEvent``: frozen as ``symbol`` between events (a state or time event where it changes).
+
+    ``name`` is the relation as written (``a > b`` is kept as ``b < a`` in ``lhs``/``rhs``).
+    """
+
+    name: str
+    symbol: ca.SX
+    op: int
+    lhs: ca.SX
+    rhs: ca.SX
+    component: str = ""
+    source: str = ""
+
+
+@dataclass
+class FlatAssert:
+    """``assert_(condition, message, level)``: ``condition`` (1 = holds) must hold."""
+
+    condition: ca.SX
+    message: str
+    level: str  # "error" | "warning"
+    component: str
+    source: str
+
+
+@dataclass
+class FlatWhenBranch:
+    """One branch (``when`` or ``elsewhen``) of a when clause.
+
+    ``conditions``: the branch fires when any of them becomes true (``when [c1, c2]``);
+    ``assignments`` and ``reinits``: ``(variable name, expression, source line)``;
+    ``terminates``: ``(message, source line)``.
+    """
+
+    conditions: list[ca.SX]
+    assignments: list[tuple[str, ca.SX, str]] = field(default_factory=list)
+    reinits: list[tuple[str, ca.SX, str]] = field(default_factory=list)
+    terminates: list[tuple[str, str]] = field(default_factory=list)
+    asserts: list[FlatAssert] = field(default_factory=list)
+
+
+@dataclass
+class FlatWhen:
+    """A when clause: its branches (when, elsewhen, ...), of which only the first whose
+    condition rises fires; written in ``component`` (class ``cls``) at ``source``."""
+
+    branches: list[FlatWhenBranch]
+    component: str
+    cls: str
+    source: str
+
+    def assigned(self) -> list[str]:
+        """The discrete variables the clause assigns (the same in every branch)."""
+        return [a[0] for a in self.branches[0].assignments] if self.branches else []
+
+
+@dataclass
 class FlatSystem:
     """The flattened model: scalar variables, equations, parameters, and their origins."""
 
@@ -103,6 +183,16 @@ class FlatSystem:
     unconnected: list[str] = field(default_factory=list)
     connection_sets: list[list[str]] = field(default_factory=list)
     balance: list[dict[str, Any]] = field(default_factory=list)
+    # hybrid part (issue 12): discrete variables (kind "discrete", not in ``variables``), the
+    # pre() symbols by variable name, event flags, when clauses, discrete equations (lhs a
+    # discrete variable, outside when; kind "discrete", not in ``equations``) and asserts
+    discrete: list[FlatVariable] = field(default_factory=list)
+    pre_symbols: dict[str, ca.SX] = field(default_factory=dict)
+    flags: list[FlatFlag] = field(default_factory=list)
+    whens: list[FlatWhen] = field(default_factory=list)
+    discrete_equations: list[FlatEquation] = field(default_factory=list)
+    asserts: list[FlatAssert] = field(default_factory=list)
+    conditions: list[FlatCondition] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         self._by_name = {v.name: v for v in self.variables}
@@ -126,11 +216,17 @@ class FlatSystem:
 
     def residuals(self) -> ca.SX:
         """All equation residuals ``lhs - rhs`` as one column, in one vectorised subtraction
-        (no per-equation CasADi call)."""
+        (no per-equation CasADi call); built once (the event pass and alias elimination both
+        read it; a pass that changes equations makes a new FlatSystem)."""
+        cached = self.__dict__.get("_residual_column")
+        if cached is not None and cached[0] == len(self.equations):
+            return cached[1]
         if not self.equations:
             return ca.SX(0, 1)
-        return (ca.vertcat(*[e.lhs for e in self.equations]) -
-                ca.vertcat(*[e.rhs for e in self.equations]))
+        col = (ca.vertcat(*[e.lhs for e in self.equations]) -
+               ca.vertcat(*[e.rhs for e in self.equations]))
+        self.__dict__["_residual_column"] = (len(self.equations), col)
+        return col
 
     def residual_list(self) -> list[ca.SX]:
         """Residuals of all equations, built in one vectorised subtraction and cached."""
@@ -160,4 +256,21 @@ class FlatSystem:
             lines.append("initial equations:")
             for e in self.initial_equations:
                 lines.append(f"  {e.describe()}")
+        if self.discrete:
+            lines.append("discrete variables:")
+            for v in self.discrete:
+                lines.append(f"  {v.discrete_kind:10s} {v.name} start={v.start:g}")
+        if self.discrete_equations:
+            lines.append("discrete equations:")
+            for e in self.discrete_equations:
+                lines.append(f"  {e.describe()}")
+        for w in self.whens:
+            lines.append(f"when clause in {w.component or '<top>'} [{_short(w.source)}]:")
+            for i, b in enumerate(w.branches):
+                head = "when" if i == 0 else "elsewhen"
+                lines.append(f"  {head} {', '.join(str(c) for c in b.conditions)}:")
+                lines.extend(f"    {n} := {x}" for n, x, _ in b.assignments)
+                lines.extend(f"    reinit({n}, {x})" for n, x, _ in b.reinits)
+                lines.extend(f"    terminate({m!r})" for m, _ in b.terminates)
+                lines.extend(f"    assert({a.condition}, {a.message!r})" for a in b.asserts)
         return "\n".join(lines)

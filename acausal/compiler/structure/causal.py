@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from acausal.compiler.frontend.alias import AliasResult
+from acausal.compiler.frontend.events import EventSystem
 from acausal.compiler.frontend.flat import FlatSystem, FlatVariable
 from acausal.compiler.structure.bipartite import UNMATCHED, Structure
 from acausal.compiler.structure.blt import Block, blt
@@ -84,7 +85,8 @@ class CausalSystem:
 
     ``graph`` is the final (index-reduced) graph the plan refers to; ``built`` the graph as
     built from the alias-reduced system, ``linear`` what the hidden-constraint pass found
-    (``linear.graph`` the graph it returned), ``blocks`` the BLT blocks before tearing.
+    (``linear.graph`` the graph it returned), ``blocks`` the BLT blocks before tearing,
+    ``events`` the discrete part (conditions, zero crossings, the event-iteration step).
     """
 
     flat: FlatSystem
@@ -99,6 +101,7 @@ class CausalSystem:
     built: SymbolicGraph | None = None
     linear: LinearReduction | None = None
     blocks: list[Block] = field(default_factory=list)
+    events: EventSystem | None = None
 
     @property
     def structure(self) -> Structure:

@@ -254,16 +254,19 @@ def _edges(info: LinearInfo, residuals: list[ca.SX], symbols: list[ca.SX],
 
 
 def parameter_zero_test(p_syms: list[ca.SX], p_values: list[float], t: ca.SX,
-                        inputs: list[ca.SX] = ()):
+                        inputs: list[ca.SX] = (), discrete: list[ca.SX] = ()):
     """A function classifying non-constant coefficients free of unknowns.
 
     It takes a list of scalar expressions or one column of them and returns two boolean
-    arrays: ``zero`` (vanishes at the parameter values, t = 0 and zero inputs) and
-    ``varying`` (depends on time or on a top-level input: the coefficient changes during a
-    run, so it counts as a variable coefficient, not a parameter one).
+    arrays: ``zero`` (vanishes at the parameter values, t = 0 and zero inputs, or depends on
+    a ``discrete`` entry: a mode-dependent coefficient such as ``if locked then 1 else 0``
+    may be exactly zero in a whole mode, so it is never divided by) and ``varying`` (depends
+    on time or on a top-level input: the coefficient changes during a run, so it counts as
+    a variable coefficient, not a parameter one).
     """
     P = ca.vertcat(*p_syms) if p_syms else ca.SX(0, 1)
-    U = ca.vertcat(*inputs) if len(inputs) else ca.SX(0, 1)
+    U = ca.vertcat(*inputs, *discrete) if len(inputs) or len(discrete) else ca.SX(0, 1)
+    D = ca.vertcat(*discrete) if len(discrete) else ca.SX(0, 1)
     T = ca.vertcat(t, U)
 
     def classify(exprs: list[ca.SX] | ca.SX) -> tuple[np.ndarray, np.ndarray]:
@@ -272,6 +275,10 @@ def parameter_zero_test(p_syms: list[ca.SX], p_values: list[float], t: ca.SX,
         vals = np.asarray(f(p_values, np.zeros(U.numel()), 0.0)).ravel()
         zero = (np.abs(vals) < 1e-300) | ~np.isfinite(vals)
         varying = depends(col, T)
+        if D.numel():
+            modal = depends(col, D)
+            zero |= modal
+            varying &= ~modal
         return zero, varying
 
     return classify

@@ -14,7 +14,11 @@ pipe
 valve
     :class:`Valve`: butterfly valve (flow function of Eq. 1, torque of Eq. 2), 0 states.
 chambers, piston
-    :class:`Chamber` (Listing 1) and :class:`Piston` (Eq. 3, LuGre friction).
+    :class:`Chamber` (Listing 1) and :class:`Piston` (Eq. 3, LuGre friction; end stops as
+    penalty springs, or as hard stops with restitution: ``end_stops="hard"``).
+check_valves
+    :class:`CheckValve` and :class:`ReliefValve`: poppet valves with a discrete open state
+    switched with hysteresis (cracking and reseat pressures; state events).
 sensing, reducers
     :class:`SensingLine`; :class:`PressureReducers` (supply and vent orifice with a pilot
     lag), :class:`ReducerValve`, :class:`PressurePilot`.
@@ -36,7 +40,9 @@ actuator
     PID :class:`~acausal.library.signals.LimPID` of the electro-pneumatic actuator, under
     its former name.
 control
-    :class:`FrictionEstimator` and :class:`FrictionCompensator` (the paper's Section 4).
+    :class:`FrictionEstimator` and :class:`FrictionCompensator` (the paper's Section 4);
+    :func:`sampled_controller`: a controller discretized for the valve's electronic
+    controller (zero-order hold, :data:`CONTROLLER_RATE` = 100 Hz).
 """
 
 from acausal.components.srpv.actuator import (
@@ -62,8 +68,14 @@ from acausal.components.srpv.boundaries import (
     waveform,
 )
 from acausal.components.srpv.chambers import Chamber
+from acausal.components.srpv.check_valves import CheckValve, HysteresisValve, ReliefValve
 from acausal.components.srpv.connectors import GasPort
-from acausal.components.srpv.control import FrictionCompensator, FrictionEstimator
+from acausal.components.srpv.control import (
+    CONTROLLER_RATE,
+    FrictionCompensator,
+    FrictionEstimator,
+    sampled_controller,
+)
 from acausal.components.srpv.mechanics import (
     FixedPosition,
     PrescribedAngle,
@@ -72,7 +84,7 @@ from acausal.components.srpv.mechanics import (
 )
 from acausal.components.srpv.medium import Air, IdealGas
 from acausal.components.srpv.pipe import Pipe
-from acausal.components.srpv.piston import Piston
+from acausal.components.srpv.piston import END_STOPS, Piston
 from acausal.components.srpv.reducers import PressurePilot, PressureReducers, ReducerValve
 from acausal.components.srpv.sensing import SensingLine
 from acausal.components.srpv.thermal import (
@@ -93,6 +105,7 @@ from acausal.library.signals import LimPID as PID
 __all__ = [
     "Air", "IdealGas", "GasPort", "Pipe", "Valve", "FLOW_CHARACTERISTIC",
     "TORQUE_COEFFICIENT", "shape_deviation", "piston_aero_force", "Chamber", "Piston",
+    "END_STOPS", "HysteresisValve", "CheckValve", "ReliefValve",
     "SensingLine", "PressureReducers",
     "ReducerValve", "PressurePilot", "ThermalMass", "ThermalConductor", "FixedTemperature",
     "PrescribedHeatFlow", "SignalSource", "GasReservoir", "PressureBoundary",
@@ -100,5 +113,6 @@ __all__ = [
     "FixedPosition", "PrescribedMotion", "PrescribedForce", "PrescribedAngle",
     "AngleOffset", "Mechanism", "Actuator", "PneumaticActuator", "ElectroPneumaticActuator",
     "PID", "SelfRegulatingValve", "ACTUATOR_TYPES", "stroke_limits", "piston_position",
-    "design_set_pressure", "FrictionEstimator", "FrictionCompensator",
+    "design_set_pressure", "FrictionEstimator", "FrictionCompensator", "CONTROLLER_RATE",
+    "sampled_controller",
 ]

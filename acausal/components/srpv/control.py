@@ -1,4 +1,5 @@
-"""Friction estimation and compensation for the electro-pneumatic SRPV (the paper's Section 4).
+"""Friction estimation and compensation for the electro-pneumatic SRPV (the paper's Section 4),
+and the discretization of its controller for the electronic controller.
 
 Two signal-level models that sit next to a controller of the upper-chamber mass flow
 (``examples/control_design.py`` runs them with an LQG controller):
@@ -9,7 +10,13 @@ Two signal-level models that sit next to a controller of the upper-chamber mass 
 :class:`FrictionCompensator`
     Turns the estimate into an upper-chamber pressure offset and the mass flow that makes it.
 
-Both know the SRPV's geometry (bore, rod, linkage, stroke: srpv-physics.md §3, the
+:func:`sampled_controller`
+    The controller as it runs on the valve's electronic controller: discretized with a
+    zero-order hold at :data:`CONTROLLER_RATE` (100 Hz) by python-control's ``c2d``; the
+    library's :meth:`~acausal.library.signals.StateSpace.from_system` turns the discrete-time
+    system into a sampled block (inputs sampled, output held between the samples).
+
+The two models know the SRPV's geometry (bore, rod, linkage, stroke: srpv-physics.md §3, the
 defaults of :class:`~acausal.components.srpv.actuator.Actuator`) and its medium, which is why
 they live here and not in :mod:`acausal.library.signals`.
 """
@@ -17,6 +24,7 @@ they live here and not in :mod:`acausal.library.signals`.
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import Any
 
 from acausal.components.srpv import laws
 from acausal.components.srpv.actuator import _A_L, _A_ROD, _L_ROD, _R_LEVER, stroke_limits
@@ -27,9 +35,33 @@ from acausal.lang import Equation, Model, Parameter, Variable, der
 from acausal.math import max as ac_max
 from acausal.math import pi
 
-__all__ = ["FrictionEstimator", "FrictionCompensator"]
+__all__ = ["FrictionEstimator", "FrictionCompensator", "CONTROLLER_RATE", "sampled_controller"]
 
 _A_U = _A_L - _A_ROD
+
+#: Sampling rate of the valve's electronic controller [Hz] (the sampled LQG of the
+#: control-design workflow).
+CONTROLLER_RATE = 100.0
+
+
+def sampled_controller(ctrl: Any, rate: float = CONTROLLER_RATE) -> Any:
+    """The continuous-time controller ``ctrl`` (a ``control.StateSpace``) as a discrete-time
+    one for a digital controller sampling at ``rate`` [Hz].
+
+    Zero-order hold (python-control ``c2d(ctrl, 1/rate, "zoh")``): the controller's inputs
+    are sampled every ``1/rate`` seconds and its output is held until the next sample, which
+    is what the valve's electronic controller does; the discrete matrices are exact for
+    inputs that are constant between samples. Signal names are kept, so the result drops
+    into the place of ``ctrl`` (``StateSpace.from_system`` makes it a sampled block).
+    """
+    import control
+
+    if not rate > 0.0:
+        raise ValueError(f"sampled_controller: the rate must be positive, got {rate!r} Hz")
+    if not control.isctime(ctrl):
+        raise ValueError(f"sampled_controller: expected a continuous-time system, got one "
+                         f"with dt = {ctrl.dt!r}")
+    return control.c2d(ctrl, 1.0 / rate, method="zoh")
 
 
 class FrictionEstimator(Model):

@@ -21,6 +21,7 @@ from typing import Any
 import casadi as ca
 
 from acausal.functions import elementwise, smooth_abs, smooth_step
+from acausal.math import noEvent
 
 __all__ = [
     "critical_pressure_ratio",
@@ -300,7 +301,9 @@ def roe_flux(rhoL: Any, uL: Any, pL: Any, rhoR: Any, uR: Any, pR: Any, kappa: An
 
     def fixed_abs(lam: Any) -> Any:
         al = ca.fabs(lam)
-        return ca.if_else(al < eps, (lam * lam + eps * eps) / eps_den, al)
+        # noEvent: the entropy fix is a regularisation of a smooth flux, not a mode switch
+        # (a modelling choice: it generates no state event).
+        return ca.if_else(noEvent(al < eps), (lam * lam + eps * eps) / eps_den, al)
 
     w1 = fixed_abs(u_t - c_t) * a1
     w2 = fixed_abs(u_t) * a2

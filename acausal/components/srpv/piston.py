@@ -3,24 +3,50 @@
 Reference: the paper's Section 2.3.1 and Equation 3; srpv-physics.md §2.3 (force balance,
 end stops) and §2.6 (LuGre friction, translational). The friction laws are
 :func:`~acausal.components.srpv.lugre_zdot` and :func:`~acausal.components.srpv.lugre_force`.
+
+The end stops are the paper's stiff penalty springs by default; ``end_stops="hard"`` selects
+rigid stops with a coefficient of restitution instead (a hybrid model: ``when`` clauses,
+``reinit`` of the velocity, a discrete contact state; see :class:`Piston`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from typing import Any
 
 import casadi as ca
 
 from acausal.components.srpv import laws
 from acausal.connectors import HeatPort, TranslationalFlange
-from acausal.lang import Equation, Model, Parameter, Variable, der
-from acausal.math import max
+from acausal.errors import ParameterError
+from acausal.lang import (
+    Discrete,
+    Equation,
+    Model,
+    Parameter,
+    StructuralParameter,
+    Variable,
+    der,
+    pre,
+    reinit,
+    when,
+)
+from acausal.math import if_else, max, noEvent
 
-__all__ = ["Piston"]
+__all__ = ["Piston", "END_STOPS"]
 
 
 #: Friction floor [N]: keeps the LuGre law defined when friction is scaled to zero.
 F_EPS = 1e-3
+
+#: The two end-stop models of :class:`Piston`: penalty springs (the paper's) or hard stops.
+END_STOPS = ("spring", "hard")
+
+#: Net pull [N] away from a hard stop that releases a held piston. Not zero, so that the
+#: release condition ``contact·F_net < −F_RELEASE`` of a free piston (``contact = 0``) is a
+#: constant, not a zero-crossing function that is identically zero.
+F_RELEASE = 1e-6
+
 
 class Piston(Model):
     """Rigid piston and rod with end stops, LuGre friction and friction heating.
@@ -46,6 +72,27 @@ class Piston(Model):
     thermal mass (the paper's Section 2.3.3), so ``heat`` must be connected (to a
     :class:`~acausal.components.srpv.thermal.ThermalMass` or a fixed temperature).
 
+    Hard end stops (``end_stops="hard"``). Instead of the springs, the stops are rigid and
+    the impact is instantaneous (Newton's law of restitution). With ``F_net`` the sum of all
+    forces but the stop's::
+
+        when s > s_max (moving up):   reinit(v, −e·pre(v))  or hold,
+        elsewhen s < s_min (down):    reinit(v, −e·pre(v))  or hold,
+        elsewhen contact·F_net < 0:   release (contact = 0),
+        m·der(v) = (1 − |contact|)·F_net,   F_es = −|contact|·F_net
+
+    The piston is *held* at the stop (``reinit(v, 0)``, ``contact = ±1``) when the rebound
+    speed ``e·|pre(v)|`` is at most ``v_stick`` and ``F_net`` pushes it into the stop; so a
+    piston pressed against a stop comes to rest after a finite number of bounces instead of
+    an infinite sequence that accumulates in time (Zeno). While held, ``der(v) = 0`` exactly
+    and the stop carries ``F_net`` (``F_es``, positive up, is its reaction; zero while the
+    piston is free); the piston is released when ``F_net`` pulls it away (by more than
+    :data:`F_RELEASE`).
+    The relations in the when bodies are evaluated at the event only (``noEvent``).
+    With ``e = 1`` the stop is elastic, as the undamped spring is: the spring piston leaves
+    the stop with the same speed, one contact duration later (about
+    ``2.80·(3 m v²/(2 k_es))^(1/3)/v`` for the quadratic spring at the impact speed ``v``).
+
     Connectors
         ``flange_l``, ``flange_u``, ``flange_joint``: :class:`TranslationalFlange`, all at
         the piston position ``s`` (positive up, i.e. closing the valve).
@@ -64,7 +111,17 @@ class Piston(Model):
         ``sigma0`` [N/m]: bristle stiffness (§3: 2.5e6).
         ``sigma1`` [N s/m]: bristle damping (§3: 1000).
         ``fric_scale`` [-]: multiplies ``Fs`` and ``Fc`` (the Fig. 9 sweep knob, §3).
+        With ``end_stops="hard"`` (``k_es`` unused): ``e_stop`` [-] (0.5), the coefficient
+        of restitution, and ``v_stick`` [m/s] (1e-3), the rebound speed below which the
+        piston is held.
+    Discrete variables (``end_stops="hard"``)
+        ``contact``: 0 free, +1 held at the upper stop, −1 held at the lower stop.
+    Structural parameters
+        ``end_stops``: ``"spring"`` (default, the paper's penalty springs) or ``"hard"``.
     """
+
+    end_stops = StructuralParameter("spring", type=str,
+                                    description="end-stop model: 'spring' or 'hard'")
 
     m = Parameter(0.5, unit="kg", min=0.0, description="piston and rod mass")
     s_min = Parameter(-0.0242, unit="m", description="lower end of stroke")
@@ -93,6 +150,19 @@ class Piston(Model):
     F_fric = Variable(unit="N", nominal=10.0, description="friction force (against v)")
     F_es = Variable(unit="N", nominal=100.0, description="end-stop force")
 
+    def setup(self) -> None:
+        if self.end_stops not in END_STOPS:
+            raise ParameterError(f"{self._qual('end_stops')}: expected one of {END_STOPS}, got "
+                                 f"{self.end_stops!r}", path=self._qual("end_stops"),
+                                 value=self.end_stops)
+        if self.end_stops == "hard":
+            self.declare("e_stop", Parameter(0.5, unit="1", min=0.0, max=1.0,
+                                             description="coefficient of restitution"))
+            self.declare("v_stick", Parameter(1e-3, unit="m/s", min=0.0,
+                                              description="rebound speed held at a stop"))
+            self.declare("contact", Discrete(0.0, kind="integer",
+                                             description="0 free, +1/-1 held at upper/lower"))
+
     def equations(self) -> Iterator[Equation]:
         # F_EPS keeps the bristle law defined when friction is scaled to zero (g(v) > 0):
         fs = ca.fmax(self.fric_scale * self.Fs, F_EPS)
@@ -101,11 +171,38 @@ class Piston(Model):
         yield self.flange_u.s == self.s
         yield self.flange_joint.s == self.s
         yield self.v == der(self.s)
-        yield self.F_es == self.k_es * (max(self.s_min - self.s, 0.0) ** 2
-                                        - max(self.s - self.s_max, 0.0) ** 2)
+        if self.end_stops == "hard":
+            yield from self._hard_stops()
+        else:  # the paper's penalty springs (equations in the order of the original model)
+            yield self.F_es == self.k_es * (max(self.s_min - self.s, 0.0) ** 2
+                                            - max(self.s - self.s_max, 0.0) ** 2)
         yield der(self.z) == laws.lugre_zdot(self.v, self.z, fs, fc, self.vs, self.sigma0)
         yield self.F_fric == laws.lugre_force(self.v, self.z, der(self.z), self.sigma0,
                                               self.sigma1, self.Fv)
-        yield self.m * der(self.v) == (self.flange_l.f + self.flange_u.f + self.flange_joint.f
-                                       - self.p_amb * self.A_rod + self.F_es - self.F_fric)
+        if self.end_stops != "hard":
+            yield self.m * der(self.v) == (self.flange_l.f + self.flange_u.f
+                                           + self.flange_joint.f - self.p_amb * self.A_rod
+                                           + self.F_es - self.F_fric)
         yield self.heat.Q_flow == -self.F_fric * self.v
+
+    def _hard_stops(self) -> Iterator[Any]:
+        """Newton's law, the stop reaction and the impact / hold / release clauses of the
+        hard stops. While held (``|contact| = 1``) the acceleration is exactly zero, not the
+        difference of two equal forces, so that the held piston does not creep by rounding."""
+        f_net = (self.flange_l.f + self.flange_u.f + self.flange_joint.f
+                 - self.p_amb * self.A_rod - self.F_fric)
+        held = ca.fabs(self.contact)
+        yield self.m * der(self.v) == (1.0 - held) * f_net
+        yield self.F_es == -held * f_net
+        e, v_pre = self.e_stop, pre(self.v)
+        # evaluated at the impact only: slow enough to stay, and pressed into the stop
+        hold_u = noEvent(ca.logic_and(e * v_pre <= self.v_stick, f_net >= 0.0))
+        hold_l = noEvent(ca.logic_and(-e * v_pre <= self.v_stick, f_net <= 0.0))
+        yield (when(self.s > self.s_max,
+                    self.contact == if_else(hold_u, 1.0, 0.0),
+                    reinit(self.v, if_else(hold_u, 0.0, -e * v_pre)))
+               .elsewhen(self.s < self.s_min,
+                         self.contact == if_else(hold_l, -1.0, 0.0),
+                         reinit(self.v, if_else(hold_l, 0.0, -e * v_pre)))
+               .elsewhen(self.contact * f_net < -F_RELEASE,
+                         self.contact == 0.0))

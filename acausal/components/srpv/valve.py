@@ -19,7 +19,7 @@ from acausal.components.srpv.medium import Air
 from acausal.connectors import RotationalFlange
 from acausal.functions import spline
 from acausal.lang import Equation, Model, Parameter, Variable
-from acausal.math import Expr, abs, if_else, pi, sin
+from acausal.math import Expr, abs, if_else, noEvent, pi, sin
 
 __all__ = ["Valve", "FLOW_CHARACTERISTIC", "TORQUE_COEFFICIENT", "shape_deviation",
            "piston_aero_force"]
@@ -165,7 +165,9 @@ class Valve(Model):
         yield self.dp == a.p - b.p
         yield self.m_flow == laws.valve_mass_flow(a.p, b.p, md.rho(a.p, a.T), md.rho(b.p, b.T),
                                                   self.f_alpha * area, md.kappa, self.dp_lin)
-        yield self.h0 == if_else(self.m_flow >= 0.0, md.h(a.T) + 0.5 * a.u**2,
+        # noEvent: the upwind choice of h0 follows the flow direction of a smooth flow law (a
+        # modelling choice: the switch at zero flow generates no state event).
+        yield self.h0 == if_else(noEvent(self.m_flow >= 0.0), md.h(a.T) + 0.5 * a.u**2,
                                  md.h(b.T) + 0.5 * b.u**2)
         shape = shape_deviation(self.alpha_deg, self.aero_shape)
         yield self.T_aero == (self.aero_scale * self.K_alpha * shape * abs(self.dp)

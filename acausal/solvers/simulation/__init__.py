@@ -16,6 +16,16 @@ Solvers
     scipy's ``solve_ivp`` methods, stepped here one step at a time on the ODE form, with the
     exact CasADi Jacobian for the implicit methods.
 
+Hybrid models
+-------------
+A problem with ``events`` (:class:`~acausal.problem.EventData`) runs through
+:mod:`~acausal.solvers.simulation.events` instead: the same solver names, but IDAS and
+CVODES are SUNDIALS's IDA and CVODE through scikit-sundae, whose root finder locates the
+zero crossings in both directions (CasADi 3.8's integrators ignore them under IDAS and fire
+in one direction only under CVODES), and the scipy methods use ``solve_ivp``'s ``events``.
+Time events are reached exactly as segment ends. The result has two rows (left and right
+limit) at each event and ``result.events``. Event-free problems never enter this path.
+
 Chunks and Ctrl-C
 -----------------
 CasADi integrators run in C++; on Ctrl-C CasADi aborts the call and its outputs are lost.
@@ -69,6 +79,11 @@ One module per job, each importing only the ones listed before it:
     IDAS and CVODES in chunks;
 :mod:`~acausal.solvers.simulation.scipy_runner`
     scipy's methods stepped in Python;
+:mod:`~acausal.solvers.simulation.sundae_runner`
+    continuous segments of hybrid runs with root finding (scikit-sundae IDA and CVODE,
+    scipy's ``solve_ivp`` with ``events``);
+:mod:`~acausal.solvers.simulation.events`
+    the event iteration and the driver of hybrid runs;
 :mod:`~acausal.solvers.simulation.driver`
     :func:`simulate` itself and :data:`SOLVERS`.
 

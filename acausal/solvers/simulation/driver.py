@@ -1,6 +1,7 @@
 """The simulation driver: :func:`simulate` and the names of the :data:`SOLVERS`.
 
-:func:`simulate` checks the options, initializes, picks the runner (the algebraic loop
+:func:`simulate` checks the options, initializes, picks the runner (the hybrid driver of
+:mod:`~acausal.solvers.simulation.events` for problems with events, the algebraic loop
 below for problems without states, :mod:`~acausal.solvers.simulation.casadi_runner` or
 :mod:`~acausal.solvers.simulation.scipy_runner`), watches for Ctrl-C, and turns what the
 runner reports into a :class:`~acausal.solvers.Result` or, with the findings of
@@ -22,6 +23,7 @@ from acausal.solvers.problem_functions import get_functions
 from acausal.solvers.result import Result
 from acausal.solvers.simulation.casadi_runner import casadi_options, run_casadi
 from acausal.solvers.simulation.diagnose import Failure, Guard, check_start, diagnose
+from acausal.solvers.simulation.events import run_hybrid
 from acausal.solvers.simulation.grid import Grid, Run
 from acausal.solvers.simulation.interrupt import InterruptWatch
 from acausal.solvers.simulation.scipy_runner import run_scipy
@@ -131,6 +133,14 @@ def simulate(problem: DAEProblem, stop_time: float, solver: str = "idas", *,
     Returns
     -------
     Result
+        Hybrid problems (``problem.events`` not None, see
+        :mod:`~acausal.solvers.simulation.events`): two rows at each event time (left and
+        right limit), ``result.events``, ``status == "terminated"`` after a
+        ``terminate()``, and the extra ``stats`` keys ``state_events``, ``time_events``
+        and ``events``; ``steps`` counts SUNDIALS's internal steps (the right-hand-side
+        evaluations for the scipy methods, whose ``solve_ivp`` does not report steps);
+        ``chunk_wall_time``, ``codegen`` and ``rootfinder`` options other than the
+        defaults do not apply there.
         With ``stats`` keys ``solver``, ``rtol``, ``atol``, ``steps``, ``rhs_evaluations``,
         ``jacobian_evaluations`` (linear-solver setups for SUNDIALS), ``error_test_failures``,
         ``nonlinear_iterations``, ``n_chunks``, ``wall_time``, ``initialization_time``,
@@ -173,6 +183,9 @@ def simulate(problem: DAEProblem, stop_time: float, solver: str = "idas", *,
         if value is not None and not value > 0:
             raise OptionError(f"{name} must be positive or None, got {value!r}")
     p = problem.parameter_vector(params)
+    if problem.events is not None:  # discrete entries start at their start values
+        ev = problem.events
+        p[ev.d_offset:ev.d_offset + ev.n_d] = ev.d_start
     grid = Grid.make(start_time, stop_time, output_interval, n_points)
     built0 = BUILD_COUNTS["integrator"]
     fns = get_functions(problem, codegen=codegen, rootfinder=rootfinder,
@@ -181,6 +194,10 @@ def simulate(problem: DAEProblem, stop_time: float, solver: str = "idas", *,
     x0, z0, info = initialize(problem, p, t0, steady_state_init, full_output=True)
     check_start(fns, t0, x0, z0, p)
     t_init = _time.perf_counter()
+    if problem.events is not None:
+        return run_hybrid(problem, fns, solver, grid, x0, z0, p, rtol, atol, max_step,
+                          max_steps, max_wall_time, solver_options, info, t_start, t_init,
+                          InterruptWatch(raise_now=False))
 
     store_z = solver == "idas" or problem.n_x == 0
     run = Run(fns, grid, x0, z0, store_z)

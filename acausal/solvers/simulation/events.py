@@ -1,0 +1,365 @@
+"""Simulation of hybrid DAEs: the event iteration and the driver of a run with events.
+
+Semantics (Modelica's hybrid DAE, see ``docs/events.md``): during integration the discrete
+entries ``p[d_offset:d_offset + n_d]`` (discrete variables and frozen relations) are
+constants; the integrator's root finder watches the zero-crossing functions in both
+directions (:mod:`~acausal.solvers.simulation.sundae_runner`); time events (``sample``,
+``time >= t0``) are segment ends reached exactly, never searched for. At every event:
+
+1. the left limit is written as a result row;
+2. the event iteration: with ``p`` holding the *pre* values, ``update_d`` gives the new
+   discrete entries and ``update_x`` the states after ``reinit``; the algebraic variables
+   are re-solved with the states fixed (the torn-block Newton solve of
+   :attr:`ProblemFunctions.z_solver <acausal.solvers.problem_functions.ProblemFunctions>`);
+   the flags (``initial()``, ``terminal()``, ``sample``) are 1 in the first iteration only;
+   repeated until nothing changes, at most :data:`MAX_EVENT_ITERATIONS` times (then a
+   :class:`~acausal.errors.SolverError` names the entries that keep changing);
+3. the right limit is written as a second row with the same time, the event is recorded
+   in ``result.events``, and the integrator restarts.
+
+The run starts with the *initial event* (``initial()`` = 1, discrete entries at their start
+values before it; only its right limit is written) and ends with the *terminal event*
+(``terminal()`` = 1; a row is added only if it changes something). ``terminate()`` ends the
+run after its event iteration (``result.status == "terminated"``, the message in
+``result.message``). Assertions are checked at every output row and event: level
+``"error"`` raises SolverError with the assertion's message and the time, ``"warning"``
+issues one Python warning per assertion.
+
+Chattering: when :data:`CHATTER_EVENTS` state events fall within
+``CHATTER_WINDOW * (1 + |t|)`` seconds, the run stops with a SolverError that names the zero
+crossing that fired most often and the time (Zeno behaviour, or a switch without hysteresis).
+A model that must come to rest (the bouncing ball) says so with a discrete mode variable.
+"""
+
+from __future__ import annotations
+
+import time as _time
+import warnings
+from collections import Counter, deque
+from typing import TYPE_CHECKING, Any
+
+import casadi as ca
+import numpy as np
+
+from acausal.errors import SolverError
+from acausal.solvers.result import EventRecord, Result
+from acausal.solvers.simulation.diagnose import Failure, Guard
+from acausal.solvers.simulation.sundae_runner import Buffered, make_backend
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from acausal.problem import DAEProblem
+    from acausal.solvers.initialization import InitializationInfo
+    from acausal.solvers.problem_functions import ProblemFunctions
+    from acausal.solvers.simulation.grid import Grid
+    from acausal.solvers.simulation.interrupt import InterruptWatch
+
+__all__ = ["run_hybrid", "MAX_EVENT_ITERATIONS", "CHATTER_EVENTS", "CHATTER_WINDOW"]
+
+#: Event iterations at one instant before the run stops (Modelica tools use similar limits).
+MAX_EVENT_ITERATIONS = 20
+#: Number of state events ...
+CHATTER_EVENTS = 100
+#: ... within ``CHATTER_WINDOW * (1 + |t|)`` seconds that count as chattering.
+CHATTER_WINDOW = 1e-9
+
+
+class _Terminated(Exception):
+    """Internal: a terminate() fired."""
+
+
+class _Events:
+    """The event iteration of one problem and parameter vector."""
+
+    def __init__(self, problem: DAEProblem, fns: ProblemFunctions) -> None:
+        self.problem = problem
+        self.fns = fns
+        ev = problem.events
+        self.ev = ev
+        self.D = slice(ev.d_offset, ev.d_offset + ev.n_d)
+        self._f = Buffered(problem._events_packed)  # ~1 us a call instead of ~50 us
+        self.nf = len(ev.flag_names)
+        self.i_initial = ev.flag_names.index("initial()") if "initial()" in ev.flag_names \
+            else None
+        self.i_terminal = ev.flag_names.index("terminal()") if "terminal()" in \
+            ev.flag_names else None
+        self.warned: set[int] = set()
+        self.time_instants = [t_ev for t_ev, _ in ev.time_events]
+
+    def schedule(self, t: float, x: np.ndarray, z: np.ndarray, p: np.ndarray) -> None:
+        """Evaluate the instants of the fixed time events at this run's parameters."""
+        if self.ev.time_events and ca.SX(self.ev.time_instants).numel():
+            out = self.f(t, x, z, p, np.zeros(self.nf))
+            self.time_instants = [float(v) for v in np.asarray(out[5], float).ravel()]
+
+    def f(self, t: float, x: np.ndarray, z: np.ndarray, p: np.ndarray, flags: np.ndarray
+          ) -> list[np.ndarray]:
+        """``(zero, update_d, update_x, terminate, asserts)`` at one point (copies)."""
+        fb = self._f
+        fb.args[0][0] = t
+        fb.args[1][:] = x
+        fb.args[2][:] = z
+        fb.args[3][:] = p
+        fb.args[4][:] = flags
+        fb()
+        return [r.copy() for r in fb.res]
+
+    def literal_conditions(self, t: float, x: np.ndarray, z: np.ndarray, p: np.ndarray
+                           ) -> np.ndarray:
+        """``p`` with the conditions set to their relations at this point: before the start
+        event, so that a condition that holds from the start has no rising edge."""
+        n = self.ev.n_conditions
+        if not n:
+            return p
+        out = self.f(t, x, z, p, np.zeros(self.nf))
+        p = p.copy()
+        p[self.D.stop - n:self.D.stop] = np.asarray(out[1], float).ravel()[-n:]
+        return p
+
+    def flags(self, which: list[int]) -> np.ndarray:
+        out = np.zeros(self.nf)
+        out[[i for i in which if i is not None]] = 1.0
+        return out
+
+    def iterate(self, t: float, x: np.ndarray, z: np.ndarray, p: np.ndarray,
+                flags: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                            dict[str, tuple[float, float]], str | None]:
+        """Run the event iteration at `t`; returns the new ``x, z, p``, what changed
+        (name -> (before, after)) and the message of a terminate() that fired (or None)."""
+        P, ev, D = self.problem, self.ev, self.D
+        x0, d0 = x.copy(), p[D].copy()
+        p = p.copy()
+        message = None
+        changing: list[str] = []
+        for _ in range(MAX_EVENT_ITERATIONS):
+            out = self.f(t, x, z, p, flags)
+            d_new = np.asarray(out[1], float).ravel()
+            x_new = np.asarray(out[2], float).ravel()
+            term = np.asarray(out[3], float).ravel()
+            if message is None and term.size and np.any(term > 0.5):
+                message = ev.terminate_messages[int(np.flatnonzero(term > 0.5)[0])]
+            ch_d = np.flatnonzero(~(d_new == p[D]))
+            ch_x = np.flatnonzero(~(x_new == x))
+            if not ch_d.size and not ch_x.size:
+                break
+            changing = [ev.d_names[i] for i in ch_d] + [P.x_names[i] for i in ch_x]
+            p[D] = d_new
+            x = x_new
+            if P.n_z:
+                with np.errstate(all="ignore"):
+                    z_new = np.asarray(self.fns.z_solver(z, t, x, p)).ravel()
+                if not np.all(np.isfinite(z_new)):
+                    raise Failure(t, "no consistent algebraic variables after the event "
+                                  f"(changed: {', '.join(changing)})", torn=True)
+                z = z_new
+            flags = np.zeros(self.nf)
+        else:
+            raise SolverError(
+                f"event iteration at t = {t:.12g} in {P.name} did not converge in "
+                f"{MAX_EVENT_ITERATIONS} iterations; these keep changing: "
+                f"{', '.join(changing)}", time=t, variables=changing)
+        changes = {ev.d_names[i]: (float(d0[i]), float(p[D][i]))
+                   for i in np.flatnonzero(~(p[D] == d0))}
+        changes.update({P.x_names[i]: (float(x0[i]), float(x[i]))
+                        for i in np.flatnonzero(~(x == x0))})
+        return x, z, p, changes, message
+
+    def check_asserts(self, t: float, x: np.ndarray, z: np.ndarray, p: np.ndarray) -> None:
+        """Error-level assertions raise SolverError, warnings warn once each."""
+        ev = self.ev
+        if not ev.assert_messages:
+            return
+        vals = np.asarray(self.f(t, x, z, p, np.zeros(self.nf))[4], float).ravel()
+        for i in np.flatnonzero(~(vals > 0.5)):
+            msg = ev.assert_messages[i]
+            if ev.assert_levels[i] == "error":
+                raise SolverError(f"assertion failed at t = {t:.12g} in "
+                                  f"{self.problem.name}: {msg}", time=t)
+            if i not in self.warned:
+                self.warned.add(int(i))
+                warnings.warn(f"assertion (warning level) failed at t = {t:.12g} in "
+                              f"{self.problem.name}: {msg}", RuntimeWarning, stacklevel=4)
+
+    def next_time_event(self, t: float, t0: float) -> tuple[float, list[int], list[str]]:
+        """The first time event after `t` (inf if none): time, sample flags, names."""
+        ev = self.ev
+        eps = 8 * np.spacing(abs(t) + 1.0)
+        best, flags, names = np.inf, [], []
+        cands: list[tuple[float, int | None, str]] = []
+        for start, interval, fi in ev.samples:
+            k = max(0, int(np.ceil((t - start) / interval)))
+            tk = start + k * interval
+            while tk <= t + eps:
+                k += 1
+                tk = start + k * interval
+            cands.append((tk, fi, ev.flag_names[fi]))
+        for t_ev, name in zip(self.time_instants, (n for _, n in ev.time_events)):
+            if t_ev > t + eps:
+                cands.append((float(t_ev), None, name))
+        if cands:
+            best = min(c[0] for c in cands)
+            tol = 8 * np.spacing(abs(best) + 1.0)
+            for tk, fi, name in cands:
+                if abs(tk - best) <= tol:
+                    if fi is not None:
+                        flags.append(fi)
+                    names.append(name)
+        return best, flags, names
+
+    def samples_at(self, t: float) -> list[int]:
+        """Sample flags whose instants include `t` (the start event)."""
+        out = []
+        for start, interval, fi in self.ev.samples:
+            k = round((t - start) / interval)
+            if k >= 0 and abs(start + k * interval - t) <= 8 * np.spacing(abs(t) + 1.0):
+                out.append(fi)
+        return out
+
+
+def run_hybrid(problem: DAEProblem, fns: ProblemFunctions, solver: str, grid: Grid,
+               x0: np.ndarray, z0: np.ndarray, p: np.ndarray, rtol: float, atol: float,
+               max_step: float | None, max_steps: int | None, max_wall_time: float | None,
+               solver_options: Mapping[str, Any] | None, info: InitializationInfo | None,
+               t_start: float, t_init: float, watch: InterruptWatch) -> Result:
+    """Simulate a problem with events (``problem.events`` is not None) on `grid`.
+
+    Arguments as in :func:`~acausal.solvers.simulate`, after the initialization (`p` holds
+    the discrete start values). Returns the Result with ``events``; raises SolverError
+    (with ``partial_result``) on failure.
+    """
+    hy = _Events(problem, fns)
+    ev, D = problem.events, hy.D
+    t0, t_stop = float(grid.t[0]), float(grid.t[-1])
+    rows_t: list[float] = []
+    rows_x: list[np.ndarray] = []
+    rows_z: list[np.ndarray] = []
+    rows_d: list[np.ndarray] = []
+    records: list[EventRecord] = []
+
+    def row(t: float, x: np.ndarray, z: np.ndarray, p: np.ndarray) -> None:
+        rows_t.append(t)
+        rows_x.append(x)
+        rows_z.append(z)
+        rows_d.append(p[D].copy())
+
+    backend = make_backend(fns, solver, p, rtol, atol * problem.x_nominal, max_step,
+                           max_steps, dict(solver_options or {}), atol_z=atol)
+
+    def guard() -> None:
+        watch.check()
+        if max_wall_time is not None and _time.perf_counter() - t_start > max_wall_time:
+            raise Guard(f"max_wall_time = {max_wall_time:g} s exceeded", float(rows_t[-1]))
+
+    backend.check = guard
+    status, message, failure = "success", "", None
+    recent: deque[tuple[float, list[int]]] = deque(maxlen=CHATTER_EVENTS)
+    n_state = n_time = 0
+    x, z = np.asarray(x0, float), np.asarray(z0, float)
+    p = p.copy()
+    try:
+        with watch:
+            flags = hy.flags([hy.i_initial, *hy.samples_at(t0)])
+            hy.schedule(t0, x, z, p)
+            p = hy.literal_conditions(t0, x, z, p)
+            x, z, p, changes, term = hy.iterate(t0, x, z, p, flags)
+            records.append(EventRecord(t0, "initial", "initial()", changes))
+            row(t0, x, z, p)
+            hy.check_asserts(t0, x, z, p)
+            if term is not None:
+                raise _Terminated(term)
+            t = t0
+            backend.restart(t, x, z, p)
+            while t < t_stop:
+                guard()
+                t_next, sflags, tnames = hy.next_time_event(t, t0)
+                t_end = min(t_next, t_stop)
+                outs = grid.t[(grid.t > t) & (grid.t < t_end)]
+                seg = backend.advance(t_end, outs)
+                for tr, xr, zr in seg.rows:
+                    row(tr, xr, zr, p)
+                    hy.check_asserts(tr, xr, zr, p)
+                t, x, z = seg.t, seg.x, seg.z
+                if seg.fired:
+                    kind = "state"
+                    name = "; ".join(ev.zero_names[k] for k in seg.fired)
+                    flags = np.zeros(hy.nf)
+                    n_state += 1
+                elif t_end == t_next:
+                    kind, name = "time", "; ".join(tnames)
+                    flags = hy.flags(sflags)
+                    n_time += 1
+                else:
+                    break
+                row(t, x, z, p)  # left limit
+                hy.check_asserts(t, x, z, p)
+                x, z, p, changes, term = hy.iterate(t, x, z, p, flags)
+                row(t, x, z, p)  # right limit
+                records.append(EventRecord(t, kind, name, changes))
+                hy.check_asserts(t, x, z, p)
+                if term is not None:
+                    raise _Terminated(term)
+                if kind == "state":
+                    recent.append((t, seg.fired))
+                    _check_chattering(problem, recent, t)
+                backend.restart(t, x, z, p)
+            if not rows_t or rows_t[-1] != t_stop:
+                row(t_stop, x, z, p)
+            if hy.i_terminal is not None:
+                x2, z2, p2, changes, term = hy.iterate(t_stop, x, z, p,
+                                                       hy.flags([hy.i_terminal]))
+                records.append(EventRecord(t_stop, "terminal", "terminal()", changes))
+                if changes:
+                    row(t_stop, x2, z2, p2)
+                if term is not None:
+                    raise _Terminated(term)
+    except _Terminated as exc:
+        status, message = "terminated", str(exc)
+    except KeyboardInterrupt:
+        status, message = "interrupted", "interrupted by the user (Ctrl-C)"
+    except Failure as exc:
+        status, message, failure = "failed", str(exc), exc
+    except Guard as exc:
+        status, message, failure = "failed", str(exc), Failure(exc.t, str(exc))
+    t_end_wall = _time.perf_counter()
+    n = len(rows_t)
+    X = np.array(rows_x).reshape(n, problem.n_x)
+    Z = np.array(rows_z).reshape(n, problem.n_z)
+    P = np.repeat(p.reshape(1, -1), n, axis=0)
+    if n:
+        P[:, D] = np.array(rows_d).reshape(n, ev.n_d)
+    stats = {"steps": int(backend.steps), "rhs_evaluations": int(getattr(backend, "nfev", 0)),
+             "jacobian_evaluations": 0, "error_test_failures": 0, "nonlinear_iterations": 0,
+             "n_chunks": 0, "solver": solver, "rtol": rtol, "atol": atol,
+             "wall_time": t_end_wall - t_start, "initialization_time": t_init - t_start,
+             "integration_time": t_end_wall - t_init, "integrators_built": 0,
+             "status": status, "state_events": n_state, "time_events": n_time,
+             "events": len(records)}
+    base = p.copy()
+    base[D] = ev.d_start
+    result = Result(problem, fns, np.array(rows_t, float), X, Z, base, stats=stats,
+                    initialization=info, status=status, message=message, p_rows=P,
+                    events=records)
+    if failure is not None:
+        t_fail = float(failure.t)
+        raise SolverError(
+            f"{solver} failed at t = {t_fail:.6g} while simulating {problem.name} from "
+            f"{t0:g} to {t_stop:g}: {message}. The partial result up to t = "
+            f"{rows_t[-1] if rows_t else t0:.6g} is in err.partial_result.", time=t_fail,
+            solver=solver, solver_message=message, partial_result=result)
+    return result
+
+
+def _check_chattering(problem: DAEProblem, recent: deque[tuple[float, list[int]]],
+                      t: float) -> None:
+    """SolverError when the last CHATTER_EVENTS state events lie within the window."""
+    if len(recent) < CHATTER_EVENTS or t - recent[0][0] > CHATTER_WINDOW * (1 + abs(t)):
+        return
+    counts = Counter(k for _, fired in recent for k in fired)
+    k = counts.most_common(1)[0][0]
+    name = problem.events.zero_names[k]
+    raise SolverError(
+        f"chattering at t = {t:.12g} in {problem.name}: {CHATTER_EVENTS} state events "
+        f"within {t - recent[0][0]:.3g} s, zero crossing {name!r} fires repeatedly (Zeno "
+        "behaviour or a switch without hysteresis; add hysteresis or a mode that holds)",
+        time=t, variables=[name])

@@ -1,0 +1,719 @@
+"""Continuous segments of a hybrid run with root finding: SUNDIALS (scikit-sundae) and scipy.
+
+Between two events a hybrid model is a smooth DAE (the discrete entries of ``p`` are
+constants); a *segment backend* integrates it from an event to the next one, located by the
+integrator's own root finder on the zero-crossing functions (both directions), or to the
+segment end (a time event, the stop time), which is never searched for but reached exactly
+(``tstop``). Three backends share one interface (:class:`Segment`):
+
+* :class:`IDABackend`: SUNDIALS IDA on the DAE form ``[x' - ode; alg] = 0`` (``"idas"``);
+* :class:`CVODEBackend`: SUNDIALS CVODE on the ODE form, the torn blocks solved inside the
+  right-hand side (the same CasADi functions as the scipy runner, ``"cvodes"``);
+* :class:`ScipyBackend`: ``solve_ivp`` with its ``events`` argument (BDF, Radau, LSODA,
+  RK45, DOP853).
+
+CasADi 3.8's own integrator events are not used: IDAS ignores zero crossings and CVODES
+fires in one direction only (CasADi issue #4393). The model functions are called from the
+SUNDIALS callbacks through CasADi's ``Function.buffer`` (preallocated arguments and
+results, about 0.5 µs per call instead of 50 µs for an ordinary call). What remains is
+scikit-sundae's own cost per callback (wrapping SUNDIALS's vectors as numpy arrays, a few
+µs): on small models a step costs several times a step of CasADi's C++ integrators, on
+models whose evaluation dominates the two approach (``benchmarks/events_overhead.py``).
+
+Problems without states have no integrator: :class:`AlgebraicBackend` solves ``alg = 0``
+at the output points and bisects sign changes of the crossing functions in time.
+
+The event iteration evaluates the relations literally at the located root, so every
+backend hands it a point just *past* the zero (a few ulps further, interpolated by
+SUNDIALS or along the tangent, IDA's including ``z'``) where the fired crossing function
+has the new sign; a root exactly on the zero would leave a relation such as ``a < b``
+unchanged. The scipy and algebraic backends use the contract's sign convention of
+:class:`~acausal.problem.EventData`: a frozen relation is true where its crossing function
+is negative (``a < b``, ``a <= b`` with ``g = a - b``).
+
+scikit-sundae's ``solve`` runs over the output times of a segment (in Cython, SUNDIALS
+interpolating at each) and stops by itself at a root or at the stop time. The internal
+steps are counted in the root function, which SUNDIALS evaluates once at the end of every
+step (and at earlier times while it locates a root).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import casadi as ca
+import numpy as np
+
+from acausal.solvers.simulation.diagnose import Failure
+
+if TYPE_CHECKING:
+    from acausal.solvers.problem_functions import ProblemFunctions
+
+__all__ = ["Segment", "IDABackend", "CVODEBackend", "ScipyBackend", "AlgebraicBackend",
+           "make_backend", "Buffered"]
+
+
+class Buffered:
+    """A CasADi function called through preallocated numpy arrays (``Function.buffer``)."""
+
+    def __init__(self, f: ca.Function) -> None:
+        self.f = f
+        self.args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self.res = [np.zeros(f.nnz_out(i)) for i in range(f.n_out())]
+        self._buf, self._trig = f.buffer()
+        for i, a in enumerate(self.args):
+            self._buf.set_arg(i, memoryview(a))
+        for i, r in enumerate(self.res):
+            self._buf.set_res(i, memoryview(r))
+
+    def __call__(self) -> None:
+        self._trig()
+
+
+@dataclass
+class Segment:
+    """What one call of a backend's ``advance`` reached.
+
+    Attributes
+    ----------
+    t : float
+        Where the integration stopped (an event time or the segment end).
+    x, z : numpy.ndarray
+        States and algebraic variables there (z consistent for the ODE form).
+    fired : list of int
+        Zero crossings that the root finder reported at `t` (empty at a segment end).
+    rows : list of (float, numpy.ndarray, numpy.ndarray)
+        Output points passed on the way (strictly before `t`).
+    """
+
+    t: float
+    x: np.ndarray
+    z: np.ndarray
+    fired: list[int] = field(default_factory=list)
+    rows: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list)
+
+
+def _sx_or_mx_zero(fns: ProblemFunctions) -> ca.Function:
+    """``(t, x, z, p) -> zero`` of the problem's events."""
+    P = fns.problem
+    return ca.Function("acausal_zero", [P.t, P.x, P.z, P.p], [ca.SX(P.events.zero)])
+
+
+class _SundialsBase:
+    """What IDA and CVODE share: the stepping loop over one segment."""
+
+    solver: Any
+    steps: int
+    nx: int
+    nz: int
+
+    def _split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def advance(self, t_end: float, out_times: np.ndarray) -> Segment:
+        """Integrate to `t_end` (exactly, as ``tstop``) or to the first zero crossing.
+
+        With output points inside the segment, one call of scikit-sundae's ``solve``
+        (its loop over the output times runs in Cython, SUNDIALS interpolating at each);
+        without, one ``step``. The Python cost of such a call (some 40 µs) is thus paid
+        per segment, not per internal step or output point.
+        """
+        if len(out_times):
+            return self._solve(t_end, out_times)
+        rows: list[tuple[float, np.ndarray, np.ndarray]] = []
+        for tout in [*out_times.tolist(), t_end]:
+            r = self.solver.step(tout, tstop=t_end)
+            if not r.success:
+                raise Failure(float(r.t), f"{self.name}: {r.message}")
+            if r.status == 2 and r.i_events is not None:
+                fired = [int(k) for k in np.flatnonzero(np.atleast_2d(r.i_events)[-1])]
+                tr, y = self._past(float(r.t), np.array(r.y, float), fired,
+                                   getattr(r, "yp", None))
+                x, z = self._split(y)
+                return Segment(tr, x, z, fired, rows)
+            x, z = self._split(np.array(r.y, float))
+            if tout >= t_end:
+                break
+            rows.append((tout, x, z))
+            self.check()
+        if not self.n_zero:  # no root functions to count the steps: evaluations
+            self.steps += int(r.nfev) - self._nfev0
+            self._nfev0 = int(r.nfev)
+        return Segment(t_end, x, z, [], rows)
+
+    def _solve(self, t_end: float, out_times: np.ndarray) -> Segment:
+        """One ``solve`` over ``[start, *out_times, t_end]`` (stop time `t_end`)."""
+        t0, y0, yp0 = self._start
+        tspan = np.concatenate([[t0], out_times, [t_end]])
+        r = self.solver.solve(tspan, *((y0,) if yp0 is None else (y0, yp0)))
+        ts, ys = np.asarray(r.t, float), np.asarray(r.y, float)
+        yps = getattr(r, "yp", None)
+        if not r.success:
+            raise Failure(float(ts[-1]), f"{self.name}: {r.message}")
+        root = r.status == 2 and r.i_events is not None
+        n_rows = len(ts) - 1 if (root or ts[-1] >= t_end) else len(ts)
+        rows = [(float(ts[i]),) + self._split(ys[i]) for i in range(1, n_rows)]
+        if not self.n_zero:
+            self.steps += int(r.nfev)  # no root functions to count the steps: evaluations
+        self.check()
+        if root:
+            fired = [int(k) for k in np.flatnonzero(np.atleast_2d(r.i_events)[-1])]
+            tr, y = self._past(float(ts[-1]), ys[-1].copy(), fired,
+                               None if yps is None else np.asarray(yps, float)[-1])
+            x, z = self._split(y)
+            return Segment(tr, x, z, fired, rows)
+        x, z = self._split(ys[-1].copy())
+        return Segment(t_end, x, z, [], rows)
+
+    def _g(self, t: float, y: np.ndarray) -> np.ndarray:
+        G = self._G
+        G.args[0][0] = t
+        G.args[1][:] = y
+        G()
+        return G.res[0].copy()
+
+    def _past(self, t_r: float, y: np.ndarray, fired: list[int],
+              yp: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+        """The first point at or just after the root `t_r` (within the last internal step,
+        interpolated by SUNDIALS) where every fired crossing has left the sign it had at
+        the segment start: the event iteration evaluates the relations literally, and the
+        root may sit exactly on the zero."""
+        g0 = self._g0
+        y_r = y.copy()
+        t, delta = t_r, 2 * np.spacing(abs(t_r) + 1.0)
+        for _ in range(50):
+            g = self._g(t, y)
+            if all(g0[k] == 0 or np.sign(g[k]) == -np.sign(g0[k]) for k in fired):
+                return t, y
+            t = t_r + delta
+            delta *= 2
+            try:
+                r = self.solver.step(t)
+            except (ValueError, RuntimeError):
+                break
+            if not r.success:
+                break
+            y = np.array(r.y, float)
+        # SUNDIALS cannot interpolate there (a root exactly on the zero makes it refuse
+        # with "root found at and very near t"): move along the tangent instead.
+        y0 = np.array(y_r, float)
+        # IDA's yp includes z': a crossing function of an algebraic variable moves too
+        slope = self._slope(t_r, y0) if yp is None else np.asarray(yp, float)
+        t, delta = t_r, 2 * np.spacing(abs(t_r) + 1.0)
+        for _ in range(50):
+            t = t_r + delta
+            y = y0 + delta * slope
+            g = self._g(t, y)
+            if all(g0[k] == 0 or np.sign(g[k]) == -np.sign(g0[k]) for k in fired):
+                return t, y
+            delta *= 2
+        return t_r, y0
+
+    def check(self) -> None:
+        """Hook for guards (wall time, Ctrl-C), set by the driver."""
+
+    name = "sundials"
+
+
+class IDABackend(_SundialsBase):
+    """SUNDIALS IDA on the DAE form, y = [x; z], residual ``[x' - ode; alg]``.
+
+    scikit-sundae does not expose IDA's ``suppressalg`` (CasADi's ``suppress_algebraic``),
+    so the algebraic variables stay in the error test, with the absolute tolerance
+    `atol_z` (the unscaled ``atol`` of :func:`~acausal.solvers.simulate`): tighter, the
+    error test fails on algebraic variables that sit at round-off level (1e-25).
+    """
+
+    name = "idas"
+
+    def __init__(self, fns: ProblemFunctions, p: np.ndarray, rtol: float,
+                 atol: np.ndarray, max_step: float | None, max_steps: int | None,
+                 atol_z: float = 1e-8) -> None:
+        from sksundae.ida import IDA
+
+        P = fns.problem
+        self.nx, self.nz = nx, nz = fns.nx, fns.nz
+        w = ca.vertcat(P.x, P.z)
+        F = ca.vertcat(P.ode, P.alg)
+        self._F = Buffered(ca.Function("acausal_hybrid_res", [P.t, w, P.p], [F]))
+        self._J = Buffered(ca.Function("acausal_hybrid_jac", [P.t, w, P.p],
+                                        [ca.densify(ca.jacobian(F, w))]))
+        self._G = Buffered(ca.Function("acausal_hybrid_zero", [P.t, w, P.p],
+                                        [ca.SX(P.events.zero)]))
+        # z' of a consistent start: alg_z z' = -(alg_x ode + alg_t)
+        self._zdot = ca.Function("acausal_hybrid_zdot", [P.t, w, P.p], [
+            ca.densify(ca.jacobian(P.alg, P.z)),
+            ca.densify(ca.mtimes(ca.jacobian(P.alg, P.x), P.ode) + ca.jacobian(P.alg, P.t))])
+        self.p = p
+        for b in (self._F, self._J, self._G):
+            b.args[2][:] = p
+        n = nx + nz
+        sign = np.concatenate([-np.ones(nx), np.ones(nz)])
+        diag = np.arange(nx)
+        F_, J_, G_ = self._F, self._J, self._G
+
+        def resfn(t: float, y: np.ndarray, yp: np.ndarray, res: np.ndarray) -> None:
+            F_.args[0][0] = t
+            F_.args[1][:] = y
+            F_()
+            out = F_.res[0]
+            res[:nx] = yp[:nx] - out[:nx]
+            res[nx:] = out[nx:]
+
+        def jacfn(t: float, y: np.ndarray, yp: np.ndarray, res: np.ndarray, cj: float,
+                  JJ: np.ndarray) -> None:
+            J_.args[0][0] = t
+            J_.args[1][:] = y
+            J_()
+            M = J_.res[0].reshape(n, n, order="F") * sign[:, None]
+            M[diag, diag] += cj
+            JJ[:, :] = M
+
+        self.n_zero = n_zero = P.events.zero.numel()
+        options: dict[str, Any] = dict(
+            rtol=rtol, atol=np.concatenate([atol, np.full(nz, float(atol_z))]),
+            max_num_steps=10000 if max_steps is None else int(max_steps),
+            max_step=0.0 if max_step is None else float(max_step), jacfn=jacfn,
+            linsolver="dense")
+        if nz:
+            options["algebraic_idx"] = list(range(nx, n))
+        if n_zero:
+            def eventsfn(t: float, y: np.ndarray, yp: np.ndarray, ev: np.ndarray) -> None:
+                if t > self._t_max:  # SUNDIALS evaluates g once at each new step end
+                    self._t_max = t
+                    self.steps += 1
+                G_.args[0][0] = t
+                G_.args[1][:] = y
+                G_()
+                ev[:] = G_.res[0]
+
+            eventsfn.terminal = [True] * n_zero  # type: ignore[attr-defined]
+            eventsfn.direction = [0] * n_zero  # type: ignore[attr-defined]
+            options.update(eventsfn=eventsfn, num_events=n_zero)
+        self.solver = IDA(resfn, **options)
+        self.steps = 0
+
+    def _split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return y[:self.nx].copy(), y[self.nx:].copy()
+
+    def _slope(self, t: float, y: np.ndarray) -> np.ndarray:
+        """``dy/dt`` for the tangent (x' from the ODE, z held)."""
+        F = self._F
+        F.args[0][0] = t
+        F.args[1][:] = y
+        F()
+        return np.concatenate([F.res[0][:self.nx], np.zeros(self.nz)])
+
+    def restart(self, t: float, x: np.ndarray, z: np.ndarray, p: np.ndarray) -> None:
+        """Start a new segment at a consistent point with the discrete entries of `p`."""
+        for b in (self._F, self._J, self._G):
+            b.args[2][:] = p
+        xd = self._slope(float(t), np.concatenate([x, z]))[:self.nx]
+        zd = np.zeros(self.nz)
+        if self.nz:  # a consistent z' too: IDA's first error test includes z
+            A, b = (np.asarray(m, float) for m in self._zdot(t, np.concatenate([x, z]), p))
+            with np.errstate(all="ignore"):
+                try:
+                    zd = -np.linalg.solve(A, b.ravel())
+                except np.linalg.LinAlgError:
+                    zd = np.zeros(self.nz)
+            if not np.all(np.isfinite(zd)):
+                zd = np.zeros(self.nz)
+        self._start = (float(t), np.concatenate([x, z]), np.concatenate([xd, zd]))
+        self.solver.init_step(*self._start)
+        self._g0 = self._g(float(t), np.concatenate([x, z])) if self.n_zero else None
+        self._t_max, self._nfev0 = float(t), 0
+
+
+class CVODEBackend(_SundialsBase):
+    """SUNDIALS CVODE on the ODE form (z solved inside the right-hand side)."""
+
+    name = "cvodes"
+
+    def __init__(self, fns: ProblemFunctions, p: np.ndarray, rtol: float,
+                 atol: np.ndarray, max_step: float | None, max_steps: int | None) -> None:
+        from sksundae.cvode import CVODE
+
+        P = fns.problem
+        self.fns = fns
+        self.nx, self.nz = nx, nz = fns.nx, fns.nz
+        self.n_zero = n_zero = P.events.zero.numel()
+        tm, xm = ca.MX.sym("t"), ca.MX.sym("x", nx)
+        pm, zg = ca.MX.sym("p", fns.np), ca.MX.sym("z_guess", nz)
+        xd, zs = fns.rhs(tm, xm, pm, zg)
+        jac = fns.rhs_jac(tm, xm, pm, zg)
+        zero = _sx_or_mx_zero(fns)(tm, xm, zs, pm)
+        args = [tm, xm, pm, zg]
+        self._F = Buffered(ca.Function("acausal_hybrid_rhs", args, [xd, zs]))
+        self._J = Buffered(ca.Function("acausal_hybrid_rhs_jac", args, [ca.densify(jac)]))
+        self._G = Buffered(ca.Function("acausal_hybrid_zero", args, [zero, zs]))
+        F_, J_, G_ = self._F, self._J, self._G
+        self._all = (F_, J_, G_)
+
+        def rhsfn(t: float, y: np.ndarray, yp: np.ndarray) -> None:
+            F_.args[0][0] = t
+            F_.args[1][:] = y
+            F_()
+            yp[:] = F_.res[0]
+            if nz:
+                zz = F_.res[1]
+                if np.isfinite(zz).all():
+                    F_.args[3][:] = zz
+
+        def jacfn(t: float, y: np.ndarray, yp: np.ndarray, JJ: np.ndarray) -> None:
+            J_.args[0][0] = t
+            J_.args[1][:] = y
+            if nz:
+                J_.args[3][:] = F_.args[3]
+            J_()
+            JJ[:, :] = J_.res[0].reshape(nx, nx, order="F")
+
+        options: dict[str, Any] = dict(
+            rtol=rtol, atol=atol, method="BDF", linsolver="dense", jacfn=jacfn,
+            max_num_steps=10000 if max_steps is None else int(max_steps),
+            max_step=0.0 if max_step is None else float(max_step))
+        if n_zero:
+            def eventsfn(t: float, y: np.ndarray, ev: np.ndarray) -> None:
+                if t > self._t_max:  # SUNDIALS evaluates g once at each new step end
+                    self._t_max = t
+                    self.steps += 1
+                G_.args[0][0] = t
+                G_.args[1][:] = y
+                if nz:
+                    G_.args[3][:] = F_.args[3]
+                G_()
+                ev[:] = G_.res[0]
+
+            eventsfn.terminal = [True] * n_zero  # type: ignore[attr-defined]
+            eventsfn.direction = [0] * n_zero  # type: ignore[attr-defined]
+            options.update(eventsfn=eventsfn, num_events=n_zero)
+        self.solver = CVODE(rhsfn, **options)
+        self.steps = 0
+
+    def _split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return y.copy(), np.zeros(self.nz)  # z is solved in advance()
+
+    def _slope(self, t: float, y: np.ndarray) -> np.ndarray:
+        """``dx/dt`` for the tangent."""
+        F = self._F
+        F.args[0][0] = t
+        F.args[1][:] = y
+        F()
+        return F.res[0].copy()
+
+    def advance(self, t_end: float, out_times: np.ndarray) -> Segment:
+        seg = super().advance(t_end, out_times)
+        if self.nz:  # z at the rows: solved from the integrator's latest guess
+            zsolve = self.fns.z_solver
+            p = self._F.args[2]
+            seg.rows = [(t, x, np.asarray(zsolve(self._F.args[3], t, x, p)).ravel())
+                        for t, x, _ in seg.rows]
+            seg.z = np.asarray(zsolve(self._F.args[3], seg.t, seg.x, p)).ravel()
+        return seg
+
+    def restart(self, t: float, x: np.ndarray, z: np.ndarray, p: np.ndarray) -> None:
+        """Start a new segment with the discrete entries of `p` (z: the guess)."""
+        for b in self._all:
+            b.args[2][:] = p
+            if self.nz:
+                b.args[3][:] = z
+        self._start = (float(t), np.asarray(x, float).copy(), None)
+        self.solver.init_step(float(t), self._start[1])
+        self._g0 = self._g(float(t), np.asarray(x, float)) if self.n_zero else None
+        self._t_max, self._nfev0 = float(t), 0
+
+
+class ScipyBackend:
+    """``solve_ivp`` of one segment with terminal ``events`` (one per zero crossing)."""
+
+    def __init__(self, fns: ProblemFunctions, method: str, p: np.ndarray, rtol: float,
+                 atol: np.ndarray, max_step: float | None,
+                 extra: dict[str, Any] | None) -> None:
+        P = fns.problem
+        self.fns, self.method, self.name = fns, method, method
+        self.nx, self.nz = fns.nx, fns.nz
+        self.n_zero = P.events.zero.numel()
+        tm, xm = ca.MX.sym("t"), ca.MX.sym("x", fns.nx)
+        pm, zg = ca.MX.sym("p", fns.np), ca.MX.sym("z_guess", fns.nz)
+        xd, zs = fns.rhs(tm, xm, pm, zg)
+        args = [tm, xm, pm, zg]
+        self._F = Buffered(ca.Function("acausal_hybrid_rhs", args, [xd, zs]))
+        self._J = Buffered(ca.Function("acausal_hybrid_rhs_jac", args,
+                                        [ca.densify(fns.rhs_jac(tm, xm, pm, zg))]))
+        self._G = Buffered(ca.Function("acausal_hybrid_zero", args,
+                                        [_sx_or_mx_zero(fns)(tm, xm, zs, pm)]))
+        ev = P.events
+        self._cond_index = np.array([ev.d_offset + c for c in ev.zero_condition], dtype=int)
+        self.kwargs: dict[str, Any] = {"rtol": rtol, "atol": atol,
+                                       "max_step": np.inf if max_step is None else max_step}
+        if method in ("BDF", "Radau", "LSODA"):
+            self.kwargs["jac"] = self._jac
+        self.kwargs.update(extra or {})
+        self.steps = 0
+        self.nfev = 0
+
+    def _rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        F = self._F
+        F.args[0][0] = t
+        F.args[1][:] = y
+        F()
+        if self.nz and np.isfinite(F.res[1]).all():
+            F.args[3][:] = F.res[1]
+        return F.res[0].copy()
+
+    def _jac(self, t: float, y: np.ndarray) -> np.ndarray:
+        J = self._J
+        J.args[0][0] = t
+        J.args[1][:] = y
+        J.args[3][:] = self._F.args[3]
+        J()
+        return J.res[0].reshape(self.nx, self.nx, order="F").copy()
+
+    def _solve(self, t_end: float, out_times: np.ndarray) -> Segment:
+        """One ``solve`` over ``[start, *out_times, t_end]`` (stop time `t_end`)."""
+        t0, y0, yp0 = self._start
+        tspan = np.concatenate([[t0], out_times, [t_end]])
+        r = self.solver.solve(tspan, *((y0,) if yp0 is None else (y0, yp0)))
+        ts, ys = np.asarray(r.t, float), np.asarray(r.y, float)
+        yps = getattr(r, "yp", None)
+        if not r.success:
+            raise Failure(float(ts[-1]), f"{self.name}: {r.message}")
+        root = r.status == 2 and r.i_events is not None
+        n_rows = len(ts) - 1 if (root or ts[-1] >= t_end) else len(ts)
+        rows = [(float(ts[i]),) + self._split(ys[i]) for i in range(1, n_rows)]
+        if not self.n_zero:
+            self.steps += int(r.nfev)  # no root functions to count the steps: evaluations
+        self.check()
+        if root:
+            fired = [int(k) for k in np.flatnonzero(np.atleast_2d(r.i_events)[-1])]
+            tr, y = self._past(float(ts[-1]), ys[-1].copy(), fired,
+                               None if yps is None else np.asarray(yps, float)[-1])
+            x, z = self._split(y)
+            return Segment(tr, x, z, fired, rows)
+        x, z = self._split(ys[-1].copy())
+        return Segment(t_end, x, z, [], rows)
+
+    def _g(self, t: float, y: np.ndarray) -> np.ndarray:
+        G = self._G
+        G.args[0][0] = t
+        G.args[1][:] = y
+        G.args[3][:] = self._F.args[3]
+        G()
+        return G.res[0].copy()
+
+    def restart(self, t: float, x: np.ndarray, z: np.ndarray, p: np.ndarray) -> None:
+        """Start a new segment with the discrete entries of `p`."""
+        for b in (self._F, self._J, self._G):
+            b.args[2][:] = p
+            b.args[3][:] = z
+        self.t, self.x = float(t), np.asarray(x, float).copy()
+        self._cond = p[self._cond_index]
+
+    def _z(self, t: float, x: np.ndarray) -> np.ndarray:
+        if not self.nz:
+            return np.zeros(0)
+        return np.asarray(self.fns.z_solver(self._F.args[3], t, x, self._F.args[2])).ravel()
+
+    def advance(self, t_end: float, out_times: np.ndarray) -> Segment:
+        """Integrate to `t_end` or the first zero crossing (the state just past it).
+
+        A root that brentq reports but where no crossing function changes sign, even a
+        few ulps further on (a grazing root, or an implicit method's solution wobbling
+        below the absolute tolerance around a zero), is no event: the integration goes on
+        from there.
+        """
+        rows: list[tuple[float, np.ndarray, np.ndarray]] = []
+        for _ in range(1000):
+            seg, crossed = self._advance_once(t_end, out_times[out_times > self.t])
+            rows += seg.rows
+            seg.rows = rows
+            if crossed or not seg.fired:
+                return seg
+            self.t, self.x = seg.t, seg.x
+        raise Failure(self.t, f"{self.method}: 1000 roots without a sign change in a row "
+                      "(the solution grazes a zero-crossing function)")
+
+    def _advance_once(self, t_end: float, out_times: np.ndarray) -> tuple[Segment, bool]:
+        from scipy.integrate import solve_ivp
+
+        events = []
+        cache: dict[str, Any] = {"key": None}
+
+        def gall(t: float, y: np.ndarray) -> np.ndarray:
+            key = (t, y.tobytes())
+            if cache["key"] != key:
+                cache["key"], cache["g"] = key, self._g(t, y)
+            return cache["g"]
+
+        t_start = self.t
+        g0 = gall(self.t, self.x) if self.n_zero else np.zeros(0)
+        if self.n_zero:
+            # scipy cannot locate a root at (or within round-off of) the start of its
+            # integration. Where the state heads within 1e-9 (1 + |t|) s decides: a frozen
+            # relation (true where its crossing function is negative) that disagrees with
+            # that side changes right away (an event just after the start); otherwise the
+            # side it heads to is the sign to watch.
+            dt = 1e-9 * (1.0 + abs(t_start))
+            slope = self._rhs(t_start, self.x)
+            g1 = self._g(t_start + dt, self.x + dt * slope)
+            now = [k for k in range(self.n_zero)
+                   if g1[k] != 0 and bool(g1[k] < 0) != bool(self._cond[k] > 0.5)]
+            if now:
+                t_r, x_r = self._tangent(t_start, self.x, slope, now, dt)
+                return Segment(t_r, x_r, self._z(t_r, x_r), now, []), True
+            g0 = np.where(g1 != 0, g1, g0)
+
+        # Crossings that stay exactly zero (a body at rest) are left out of this segment,
+        # as SUNDIALS deactivates root functions that are identically zero: scipy would
+        # report 0 -> 0 as a crossing at every step.
+        for k in (k for k in range(self.n_zero) if g0[k] != 0):
+            def ev(t: float, y: np.ndarray, k: int = k) -> float:
+                if t == t_start:
+                    return float(g0[k])
+                return float(gall(t, y)[k])
+            ev.terminal = True  # type: ignore[attr-defined]
+            ev.direction = 0  # type: ignore[attr-defined]
+            events.append(ev)
+        with np.errstate(all="ignore"):
+            sol = solve_ivp(self._rhs, (self.t, t_end), self.x, method=self.method,
+                            t_eval=np.append(out_times, t_end),
+                            events=events or None, **self.kwargs)
+        self.nfev += int(sol.nfev)
+        self.steps += int(sol.nfev)  # solve_ivp does not report its steps: evaluations
+        if sol.status == -1:
+            raise Failure(float(sol.t[-1]) if len(sol.t) else self.t,
+                          f"{self.method}: {sol.message}")
+        rows = [(float(t), np.array(sol.y[:, i]), self._z(float(t), sol.y[:, i]))
+                for i, t in enumerate(sol.t) if t < t_end]
+        if sol.status == 1:
+            active = [k for k in range(self.n_zero) if g0[k] != 0]
+            times = [(float(te[0]), active[i]) for i, te in enumerate(sol.t_events)
+                     if len(te)]
+            t_r = min(t for t, _ in times)
+            fired = [k for t, k in times if t <= t_r + 4 * np.spacing(abs(t_r) + 1)]
+            x_r = np.array(sol.y_events[active.index(fired[0])][0], float)
+            t_r, x_r, crossed = self._past(t_r, x_r, fired, g0)
+            rows = [r for r in rows if r[0] < t_r]
+            return Segment(t_r, x_r, self._z(t_r, x_r), fired, rows), crossed
+        x = np.array(sol.y[:, -1])
+        return Segment(t_end, x, self._z(t_end, x), [], [r for r in rows if r[0] < t_end]), \
+            False
+
+    def _tangent(self, t0: float, x0: np.ndarray, slope: np.ndarray, ks: list[int],
+                 dt: float) -> tuple[float, np.ndarray]:
+        """The first point ``x0 + delta slope`` (delta doubling from a few ulps up to `dt`)
+        where the crossing functions `ks` are negative exactly where their relations are
+        now false (they change)."""
+        delta = 2 * np.spacing(abs(t0) + 1.0)
+        while True:
+            delta = min(delta, dt)
+            x = x0 + delta * slope
+            g = self._g(t0 + delta, x)
+            if delta >= dt or all(bool(g[k] < 0) != bool(self._cond[k] > 0.5) for k in ks):
+                return t0 + delta, x
+            delta *= 2
+
+    def _past(self, t_r: float, x_r: np.ndarray, fired: list[int], g0: np.ndarray
+              ) -> tuple[float, np.ndarray, bool]:
+        """The first point at or after `t_r` where every fired crossing has left the sign
+        it had at the segment start (brentq's root may sit on either side of the zero, and
+        the event iteration evaluates the relations literally); the state is moved along
+        the tangent over the few ulps needed."""
+        delta = 2 * np.spacing(abs(t_r) + 1.0)
+        t, slope = t_r, self._rhs(t_r, x_r)
+        for _ in range(60):
+            x = x_r + (t - t_r) * slope
+            g = self._g(t, x)
+            if all(g0[k] == 0 or np.sign(g[k]) == -np.sign(g0[k]) for k in fired):
+                return t, x, True
+            t = t_r + delta
+            delta *= 2
+        return t_r, x_r, False
+
+
+class AlgebraicBackend:
+    """Problems without states: ``alg = 0`` solved at each output point (each from the
+    previous solution), the zero crossings located in time by bisection.
+
+    Without an integrator there is no root finder: a sign change of a crossing function
+    between two consecutive points (the output points, subdivided to `max_step` where it
+    is given) is bisected to the resolution of t. A crossing and its return between two
+    such points are not seen: `max_step` sets that resolution.
+    """
+
+    def __init__(self, fns: ProblemFunctions, p: np.ndarray, max_step: float | None) -> None:
+        P = fns.problem
+        self.fns, self.name, self.nz = fns, "algebraic", fns.nz
+        self.n_zero = P.events.zero.numel()
+        self._zero = ca.Function("acausal_zero", [P.t, P.x, P.z, P.p], [ca.SX(P.events.zero)])
+        ev = P.events
+        self._cond_index = np.array([ev.d_offset + c for c in ev.zero_condition], dtype=int)
+        self.max_step = max_step
+        self.steps = 0
+
+    def check(self) -> None:
+        """Hook for guards, set by the driver."""
+
+    def restart(self, t: float, x: np.ndarray, z: np.ndarray, p: np.ndarray) -> None:
+        """Continue from `t` with the discrete entries of `p`."""
+        self.t, self.z, self.p = float(t), np.asarray(z, float), p.copy()
+        self._cond = p[self._cond_index] > 0.5
+
+    def _solve(self, t: float, guess: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = np.zeros(0)
+        if self.nz:
+            with np.errstate(all="ignore"):
+                z = np.asarray(self.fns.z_solver(guess, t, x, self.p)).ravel()
+            if not np.all(np.isfinite(z)):
+                raise Failure(t, "the algebraic system has no solution near the previous "
+                              "one", torn=True)
+        else:
+            z = guess
+        g = np.asarray(self._zero(t, x, z, self.p), float).ravel()
+        return z, g
+
+    def _changed(self, g: np.ndarray) -> list[int]:
+        """Crossings whose relation (true where g < 0) disagrees with its frozen value."""
+        return [k for k in range(self.n_zero) if g[k] != 0 and bool(g[k] < 0) != self._cond[k]]
+
+    def advance(self, t_end: float, out_times: np.ndarray) -> Segment:
+        """Solve at the output points up to `t_end`, stopping just past a crossing."""
+        rows: list[tuple[float, np.ndarray, np.ndarray]] = []
+        x = np.zeros(0)
+        ta, za = self.t, self.z
+        for tout in [*out_times.tolist(), t_end]:
+            n_sub = 1 if self.max_step is None else max(1, int(np.ceil((tout - ta)
+                                                                        / self.max_step)))
+            for tb in np.linspace(ta, tout, n_sub + 1)[1:]:
+                zb, gb = self._solve(float(tb), za)
+                self.steps += 1
+                if self._changed(gb):
+                    lo, hi, z_hi, g_hi = ta, float(tb), zb, gb
+                    while hi - lo > 4 * np.spacing(abs(hi) + 1.0):
+                        mid = 0.5 * (lo + hi)
+                        zm, gm = self._solve(mid, za)
+                        if self._changed(gm):
+                            hi, z_hi, g_hi = mid, zm, gm
+                        else:
+                            lo, za = mid, zm
+                    return Segment(hi, x, z_hi, self._changed(g_hi), rows)
+                ta, za = float(tb), zb
+            if tout < t_end:
+                rows.append((tout, x, za))
+                self.check()
+        return Segment(t_end, x, za, [], rows)
+
+
+def make_backend(fns: ProblemFunctions, solver: str, p: np.ndarray, rtol: float,
+                 atol: np.ndarray, max_step: float | None, max_steps: int | None,
+                 extra: dict[str, Any] | None, atol_z: float = 1e-8) -> Any:
+    """The segment backend of `solver` (``"idas"``, ``"cvodes"`` or a scipy method);
+    `atol`: per state, `atol_z`: of the algebraic variables (IDA)."""
+    if fns.nx == 0:
+        return AlgebraicBackend(fns, p, max_step)
+    if solver == "idas":
+        return IDABackend(fns, p, rtol, atol, max_step, max_steps, atol_z)
+    if solver == "cvodes":
+        return CVODEBackend(fns, p, rtol, atol, max_step, max_steps)
+    return ScipyBackend(fns, solver, p, rtol, atol, max_step, extra)

@@ -1,0 +1,103 @@
+"""Cost per internal step of an event-driven run against the same model without events.
+
+The model is the on/off thermostat of :func:`acausal.solvers.reference_problems.thermostat`
+(``C der(T) = Q - k (T - T_amb)``, heater power switched with hysteresis between 295 and
+305 K): with events it runs through the hybrid driver (scikit-sundae IDA/CVODE with root
+finding, the event iteration at every switch); without events the switch is a smooth one
+of the state, ``Q = P (1 - tanh((T - 300) / 0.5)) / 2`` (a different trajectory, the same
+size of model), which takes today's path (CasADi's IDAS/CVODES integrators). Both are
+integrated over the same time with the same tolerances, repeatedly, and the wall time of
+the integration (``stats["integration_time"]``) is divided by the number of internal
+steps (``stats["steps"]``). The ratio of the two is printed per solver (target: <= 1.5),
+together with the numbers of steps and events.
+
+A second model, a chain of masses whose first mass hits a hard stop with restitution,
+measures a larger model (``--masses``) in the same way against the chain without the stop.
+
+Run: ``.venv/bin/python benchmarks/events_overhead.py [--repeat 5] [--masses 20]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).absolute().parents[1]))
+
+from acausal.problem import DAEProblem, EventData  # noqa: E402
+from acausal.solvers import simulate  # noqa: E402
+from acausal.solvers.reference_problems import spring_chain, thermostat  # noqa: E402
+
+_E = ca.SX(0, 1)
+
+
+def smooth_thermostat() -> DAEProblem:
+    """The thermostat with a smooth switch instead of the relation: no events."""
+    t, T = ca.SX.sym("time"), ca.SX.sym("T")
+    p = ca.SX.sym("p", 4)
+    Ta, P, k, C = (p[i] for i in range(4))
+    Q = P * (1 - ca.tanh((T - 300.0) / 0.5)) / 2
+    return DAEProblem(t=t, x=T, z=_E, p=p, ode=(Q - k * (T - Ta)) / C, alg=_E, x_names=["T"],
+                      z_names=[], p_names=["T_amb", "P", "k", "C"],
+                      p_values=np.array([290.0, 30.0, 1.0, 10.0]), x_start=np.array([290.0]),
+                      z_start=np.zeros(0), outputs={}, fixed={"T": 290.0}, name="Smooth")
+
+
+def chain_with_stop(n: int) -> DAEProblem:
+    """:func:`spring_chain` whose first mass bounces off a stop at s = -0.05 (e = 0.5)."""
+    base, sym = spring_chain(n)
+    c = ca.SX.sym("mass1.s < -0.05")
+    s1, v1 = sym["x"][0], sym["x"][n]
+    new_c = s1 < -0.05
+    fire = ca.logic_and(new_c, ca.logic_not(c))
+    x_new = ca.vertcat(sym["x"][:n], ca.if_else(fire, -0.5 * v1, v1), sym["x"][n + 1:])
+    events = EventData(
+        d_names=["mass1.s < -0.05"], d_start=np.zeros(1), d_offset=4,
+        flags=ca.SX.sym("initial()"), flag_names=["initial()"], zero=s1 + 0.05,
+        zero_names=["mass1.s < -0.05 in stop"], zero_condition=[0], samples=[],
+        time_events=[], update_d=new_c, update_x=x_new)
+    return DAEProblem(t=sym["t"], x=sym["x"], z=_E, p=ca.vertcat(sym["p"], c), ode=sym["ode"],
+                      alg=_E, x_names=base.x_names, z_names=[],
+                      p_names=[*base.p_names, "mass1.s < -0.05"],
+                      p_values=np.append(base.p_values, 0.0), x_start=base.x_start,
+                      z_start=np.zeros(0), outputs={}, fixed=dict(base.fixed),
+                      name="ChainWithStop", events=events)
+
+
+def per_step(problem: DAEProblem, solver: str, stop: float, repeat: int) -> tuple[float, int,
+                                                                                 int]:
+    """Median integration time per internal step (s), steps, events."""
+    simulate(problem, stop, solver, rtol=1e-8, atol=1e-10, chunk_wall_time=None)  # builds
+    times, res = [], None
+    for _ in range(repeat):
+        res = simulate(problem, stop, solver, rtol=1e-8, atol=1e-10, chunk_wall_time=None)
+        times.append(res.stats["integration_time"] / max(res.stats["steps"], 1))
+    assert res is not None
+    return statistics.median(times), int(res.stats["steps"]), len(res.events)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--masses", type=int, default=20)
+    args = parser.parse_args()
+    cases = [("thermostat", thermostat(), smooth_thermostat(), 200.0),
+             (f"chain of {args.masses} with stop", chain_with_stop(args.masses),
+              spring_chain(args.masses)[0], 40.0)]
+    print(f"{'model':<24} {'solver':<7} {'us/step events':>15} {'us/step none':>13} "
+          f"{'ratio':>6} {'steps':>12} {'events':>7}")
+    for name, hybrid, plain, stop in cases:
+        for solver in ("idas", "cvodes"):
+            th, nh, ne = per_step(hybrid, solver, stop, args.repeat)
+            tp, npl, _ = per_step(plain, solver, stop, args.repeat)
+            print(f"{name:<24} {solver:<7} {th * 1e6:15.2f} {tp * 1e6:13.2f} {th / tp:6.2f} "
+                  f"{nh:>5}/{npl:<6} {ne:>7}")
+
+
+if __name__ == "__main__":
+    main()
