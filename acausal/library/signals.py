@@ -86,16 +86,8 @@ class StateSpace(Model):
     x_start = StructuralParameter(0.0, description="initial state (number or nx numbers)")
 
     def setup(self) -> None:
-        for name in ("nx", "nu", "ny"):
-            size = getattr(self, name)
-            if size < 1:
-                raise ParameterError(f"{self._qual(name)}: expected at least 1, got {size}",
-                                     path=self._qual(name), value=size)
+        _check_lti_sizes(self)
         start = np.asarray(self.x_start, dtype=float)
-        if start.ndim > 1 or (start.ndim == 1 and start.shape != (self.nx,)):
-            raise ParameterError(f"{self._qual('x_start')}: expected a number or {self.nx} "
-                                 f"numbers, got shape {start.shape}", path=self._qual("x_start"),
-                                 value=self.x_start)
         nx, nu, ny = self.nx, self.nu, self.ny
         for name, shape in (("A", (nx, nx)), ("B", (nx, nu)), ("C", (ny, nx)), ("D", (ny, nu))):
             self.declare(name, Parameter(np.zeros(shape), shape=shape,
@@ -429,7 +421,7 @@ class DiscreteStateSpace(Model):
 
 
 def _check_lti_sizes(block: Any) -> None:
-    """The size checks of :class:`DiscreteStateSpace` (the messages of :class:`StateSpace`)."""
+    """The size checks of :class:`StateSpace` and :class:`DiscreteStateSpace`."""
     for name in ("nx", "nu", "ny"):
         size = getattr(block, name)
         if size < 1:

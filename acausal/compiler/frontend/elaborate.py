@@ -8,7 +8,8 @@ records modifications. Elaboration is the compiler's first pass:
    symbol per scalar parameter and variable, the modifications resolved (an outer
    modification wins over an inner one, ``lambda parent: ...`` bindings are evaluated on the
    parent), structural parameters set before ``setup()`` runs;
-2. :func:`~acausal.compiler.frontend.collect.collect_equations` runs every model's ``equations()`` and ``initial_equations()``
+2. :func:`~acausal.compiler.frontend.collect.collect_equations` runs every model's
+   ``equations()`` and ``initial_equations()``
    and turns what they return or yield into scalar :class:`RawEquation` records with the
    component path, class and source line that produced each; the hybrid items (issue 12:
    discrete equations, when clauses, asserts) are checked and kept apart

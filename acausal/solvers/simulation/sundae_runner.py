@@ -470,30 +470,6 @@ class ScipyBackend:
         J()
         return J.res[0].reshape(self.nx, self.nx, order="F").copy()
 
-    def _solve(self, t_end: float, out_times: np.ndarray) -> Segment:
-        """One ``solve`` over ``[start, *out_times, t_end]`` (stop time `t_end`)."""
-        t0, y0, yp0 = self._start
-        tspan = np.concatenate([[t0], out_times, [t_end]])
-        r = self.solver.solve(tspan, *((y0,) if yp0 is None else (y0, yp0)))
-        ts, ys = np.asarray(r.t, float), np.asarray(r.y, float)
-        yps = getattr(r, "yp", None)
-        if not r.success:
-            raise Failure(float(ts[-1]), f"{self.name}: {r.message}")
-        root = r.status == 2 and r.i_events is not None
-        n_rows = len(ts) - 1 if (root or ts[-1] >= t_end) else len(ts)
-        rows = [(float(ts[i]),) + self._split(ys[i]) for i in range(1, n_rows)]
-        if not self.n_zero:
-            self.steps += int(r.nfev)  # no root functions to count the steps: evaluations
-        self.check()
-        if root:
-            fired = [int(k) for k in np.flatnonzero(np.atleast_2d(r.i_events)[-1])]
-            tr, y = self._past(float(ts[-1]), ys[-1].copy(), fired,
-                               None if yps is None else np.asarray(yps, float)[-1])
-            x, z = self._split(y)
-            return Segment(tr, x, z, fired, rows)
-        x, z = self._split(ys[-1].copy())
-        return Segment(t_end, x, z, [], rows)
-
     def _g(self, t: float, y: np.ndarray) -> np.ndarray:
         G = self._G
         G.args[0][0] = t

@@ -1,4 +1,4 @@
-"""Top-level API review: ``acausal.linearize`` takes the solvers' defaults, ``report()`` of a
+"""The top-level API: ``acausal.linearize`` takes the solvers' defaults, ``report()`` of a
 component checks the name the way ``Statistics.for_component`` does, and unknown variable
 attributes in modifications name the modified variable."""
 
