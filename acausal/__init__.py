@@ -11,8 +11,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from acausal import connectors, errors
-from acausal.compiler.frontend.flat import FlatSystem
-from acausal.compiler.frontend.flatten import flatten
 from acausal.lang import (
     Connector,
     Constant,
@@ -87,16 +85,62 @@ __all__ = [
     "assert_", "terminate", "if_equation",
 ]
 
-from acausal.compiled import CompiledModel, compile  # noqa: E402
-from acausal.compiler.structure.causal import CompileOptions  # noqa: E402
-
 if TYPE_CHECKING:
     import control
     import pandas
 
+    from acausal.analysis import (
+        EstimationResult,
+        PeriodicOrbit,
+        SensitivityResult,
+        estimate,
+        periodic_orbit,
+        sensitivities,
+    )
+    from acausal.compiled import CompiledModel, compile
+    from acausal.compiler.frontend.flat import FlatSystem
+    from acausal.compiler.frontend.flatten import flatten
+    from acausal.compiler.structure.causal import CompileOptions
     from acausal.solvers import DAEProblem
 
 __all__ += ["CompiledModel", "compile", "CompileOptions"]
+#: Names of :mod:`acausal.analysis` (sensitivities, estimation, periodic orbits), lazy too.
+_ANALYSIS = ("sensitivities", "SensitivityResult", "estimate", "EstimationResult",
+             "periodic_orbit", "PeriodicOrbit")
+__all__ += ["sensitivities", "SensitivityResult", "estimate", "EstimationResult",
+            "periodic_orbit", "PeriodicOrbit"]
+
+
+def __getattr__(name: str) -> Any:
+    """The compiler's entry points, imported when first used (PEP 562).
+
+    ``import acausal`` loads the language (CasADi symbols) only; networkx, SciPy and the
+    compiler load on the first ``acausal.compile`` (or ``from acausal import compile``), the
+    solvers on the first simulation. Each name is bound in the module afterwards, so this
+    runs once per name.
+    """
+    if name in ("CompiledModel", "compile"):
+        from acausal.compiled import CompiledModel, compile
+        value = {"CompiledModel": CompiledModel, "compile": compile}[name]
+    elif name == "CompileOptions":
+        from acausal.compiler.structure.causal import CompileOptions as value
+    elif name == "flatten":
+        from acausal.compiler.frontend.flatten import flatten as value
+    elif name == "FlatSystem":
+        from acausal.compiler.frontend.flat import FlatSystem as value
+    elif name in _ANALYSIS:
+        from acausal import analysis
+
+        value = getattr(analysis, name)
+    else:
+        raise AttributeError(f"module 'acausal' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    """Every public name, the lazy ones included (for completion in a notebook)."""
+    return sorted(set(globals()) | set(__all__))
 
 
 def sweep(model: CompiledModel | DAEProblem | Any, *args: Any, **kwargs: Any
@@ -109,6 +153,7 @@ def sweep(model: CompiledModel | DAEProblem | Any, *args: Any, **kwargs: Any
     executor, progress, retries, ...) and its default is that of
     :func:`acausal.solvers.sweep`, passed through unchanged.
     """
+    from acausal.compiled import CompiledModel
     from acausal.solvers import sweep as _sweep
 
     target = model.problem if isinstance(model, CompiledModel) else model
@@ -123,10 +168,25 @@ def linearize(model: CompiledModel | DAEProblem, *args: Any, **kwargs: Any
     that of :func:`acausal.solvers.linearize` (passed through unchanged, so the two cannot
     disagree on what an omitted ``inputs`` or ``outputs`` means).
     """
+    from acausal.compiled import CompiledModel
     from acausal.solvers import linearize as _linearize
 
     target = model.problem if isinstance(model, CompiledModel) else model
     return _linearize(target, *args, **kwargs)
 
 
-__all__ += ["sweep", "linearize"]
+def simulate(model: CompiledModel | DAEProblem, stop_time: float, **kwargs: Any) -> Any:
+    """Simulate ``model`` (a CompiledModel or DAEProblem) to ``stop_time``; a
+    :class:`~acausal.solvers.Result`.
+
+    A compiled model stands for its ``problem``; every other argument, and its default, is
+    that of :func:`acausal.solvers.simulate` (passed through unchanged).
+    """
+    from acausal.compiled import CompiledModel
+    from acausal.solvers import simulate as _simulate
+
+    target = model.problem if isinstance(model, CompiledModel) else model
+    return _simulate(target, stop_time, **kwargs)
+
+
+__all__ += ["sweep", "linearize", "simulate"]

@@ -1,13 +1,29 @@
-"""The ``acausal`` command line: ``acausal stats`` and ``acausal simulate``."""
+"""The ``acausal`` command line: ``acausal stats`` and ``acausal simulate``.
+
+Both keep the compiled model in the cache directory (:func:`acausal.cache.cache_dir`, under
+``models/``), keyed by a hash of what it is compiled from: the model (the path of its
+module's file and the class), the parameter overrides, the compile options, the acausal
+version and the source of the acausal package, Python's and CasADi's versions. The entry also
+lists every project file that loading and compiling the model imported (the model's file
+among them; modules outside the interpreter's prefix and site-packages) with the hash of its
+content; an entry whose files changed is compiled again and replaced.
+So a second ``acausal simulate`` of an unchanged model starts without recompiling;
+``--no-cache`` compiles and stores nothing, ``--verbose`` says which happened.
+"""
 
 from __future__ import annotations
 
 import argparse
 import ast
+import hashlib
 import importlib
 import importlib.util
-import math
+import json
+import os
+import site
 import sys
+import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
@@ -209,6 +225,8 @@ def _solver_options(args: argparse.Namespace) -> dict[str, float]:
     (those given only: the defaults are simulate()'s). Parsed here rather than by argparse
     so that a bad value is the command's one-line OptionError naming the option, not a usage
     message."""
+    from acausal.solvers.simulation.driver import check_number  # simulate()'s own check
+
     out: dict[str, float] = {}
     for name, positive in (("rtol", True), ("atol", True), ("start_time", False)):
         text = getattr(args, name)
@@ -219,18 +237,185 @@ def _solver_options(args: argparse.Namespace) -> dict[str, float]:
             value = float(text)
         except ValueError:
             raise OptionError(f"{flag} {text!r}: not a number") from None
-        if not math.isfinite(value) or (positive and not value > 0):
-            raise OptionError(f"{flag} must be a {'positive ' if positive else ''}finite "
-                              f"number, got {text}")
-        out[name] = value
+        out[name] = check_number(flag, value, positive=positive)
     return out
+
+
+# -- the cache of compiled models ------------------------------------------------------------
+
+_CACHE_FORMAT = "acausal-cli-model-cache 1"
+_PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def _digest(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _file_digest(path: str | Path) -> str | None:
+    """The hash of a file's content, None if it cannot be read (deleted, moved)."""
+    try:
+        return _digest(Path(path).read_bytes())
+    except OSError:
+        return None
+
+
+def _package_digest() -> str:
+    """The acausal version and the hash of every source file of the package: a changed
+    compiler (an editable install between releases) is another key."""
+    from acausal import __version__
+
+    h = hashlib.sha256(__version__.encode())
+    for path in sorted(_PACKAGE_DIR.rglob("*.py")):
+        h.update(path.relative_to(_PACKAGE_DIR).as_posix().encode() + b"\0")
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _outside_project() -> tuple[str, ...]:
+    """Directories whose modules are no project files: the interpreter's prefixes, the
+    site-packages directories and the acausal package (which the key hashes as a whole)."""
+    dirs = {sys.prefix, sys.base_prefix, sys.exec_prefix, *site.getsitepackages(),
+            site.getusersitepackages(), str(_PACKAGE_DIR)}
+    return tuple(str(Path(d).resolve()) + os.sep for d in dirs if d)
+
+
+def project_files() -> dict[str, str]:
+    """Every project source file among the imported modules, by absolute path, with the hash
+    of its content: what the cache entry of a model depends on besides the key."""
+    outside = _outside_project()
+    files: dict[str, str] = {}
+    for module in list(sys.modules.values()):
+        name = getattr(module, "__file__", None)
+        if not name or not name.endswith(".py"):
+            continue
+        path = str(Path(name).resolve())
+        if path.startswith(outside) or path in files:
+            continue
+        digest = _file_digest(path)
+        if digest is not None:
+            files[path] = digest
+    return files
+
+
+def model_key(spec: str, model: Any, overrides: dict[str, Any], options: Any = None) -> str:
+    """The cache key of ``model`` (the class or instance ``spec`` names) compiled with
+    ``overrides`` and ``options``: see the module notes for what goes into it. The content
+    of the model's file is not in the key but in the entry's list of files, so that an edit
+    replaces the entry of the model instead of adding one."""
+    cls = model if isinstance(model, type) else type(model)
+    module = sys.modules.get(cls.__module__)
+    source = getattr(module, "__file__", None)
+    parts = [_CACHE_FORMAT, _package_digest(), sys.version, _casadi_version(),
+             f"{cls.__module__}:{cls.__qualname__}",
+             str(Path(source).resolve()) if source else spec,
+             repr(None if isinstance(model, type) else model._modifications),
+             repr(sorted(overrides.items())), repr(options)]
+    return _digest("\n".join(parts).encode())[:32]
+
+
+def _casadi_version() -> str:
+    import casadi
+
+    return casadi.__version__
+
+
+def _models_dir() -> Path:
+    from acausal.cache import cache_dir
+
+    path = cache_dir() / "models"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def load_cached(key: str) -> Any:
+    """The compiled model stored under ``key``, or None: no entry, a project file it was
+    compiled from changed, or the entry cannot be read (then it is compiled again)."""
+    from acausal.compiled import CompiledModel
+
+    entry = _models_dir() / f"{key}.json"
+    try:
+        meta = json.loads(entry.read_text())
+        if meta.get("format") != _CACHE_FORMAT:
+            return None
+        if any(_file_digest(path) != digest for path, digest in meta["files"].items()):
+            return None
+        return CompiledModel.load(entry.parent / meta["model"])
+    except (OSError, ValueError, KeyError, TypeError, AcausalError):
+        return None
+
+
+def store_cached(key: str, compiled: Any) -> Path:
+    """Store ``compiled`` under ``key`` with the project files it depends on (the model file
+    first, then its index, each replaced atomically, so a concurrent reader sees the old
+    entry or the new one). Returns the model file."""
+    directory = _models_dir()
+    files = project_files()
+    name = f"{key}-{_digest(json.dumps(files, sort_keys=True).encode())[:12]}.pkl"
+    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp_", suffix=".pkl")
+    os.close(fd)
+    try:
+        compiled.save(tmp)
+        os.replace(tmp, directory / name)
+        entry = directory / f"{key}.json"
+        previous = None
+        if entry.exists():
+            try:
+                previous = json.loads(entry.read_text()).get("model")
+            except (OSError, ValueError):
+                previous = None
+        fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp_", suffix=".json")
+        with os.fdopen(fd, "w") as f:
+            json.dump({"format": _CACHE_FORMAT, "model": name, "files": files}, f, indent=1)
+        os.replace(tmp, entry)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    if previous and previous != name:  # the entry of the files as they were before
+        (directory / previous).unlink(missing_ok=True)
+    return directory / name
+
+
+def compile_cached(args: argparse.Namespace, model: Any, overrides: dict[str, Any]
+                   ) -> tuple[Any, str]:
+    """The compiled model, from the cache when its entry is current (``--no-cache``: always
+    compiled, nothing stored), and one line saying which (for ``--verbose``)."""
+    from acausal.compiled import compile
+
+    key = None
+    if not args.no_cache:
+        t0 = time.perf_counter()
+        key = model_key(args.model, model, overrides)
+        m = load_cached(key)
+        if m is not None:
+            return m, (f"model: loaded from the cache in {time.perf_counter() - t0:.2f} s "
+                       f"(key {key[:12]})")
+    t0 = time.perf_counter()
+    m = compile(model, overrides)
+    seconds = time.perf_counter() - t0
+    if key is None:
+        return m, f"model: compiled in {seconds:.2f} s (cache off)"
+    try:
+        where = store_cached(key, m)
+    except OSError as exc:  # a full disk or a read-only cache: simulate all the same
+        return m, f"model: compiled in {seconds:.2f} s (not cached: {exc})"
+    return m, f"model: compiled in {seconds:.2f} s, cached as {where}"
+
+
+def _say(args: argparse.Namespace, line: str) -> None:
+    if args.verbose:
+        print(line, file=sys.stderr)
 
 
 def _cmd_stats(args: argparse.Namespace) -> int:
     from acausal.compiled import compile
 
     model = load_model(args.model)
-    m = compile(model, parse_params(args.param, model))
+    overrides = parse_params(args.param, model)
+    if args.component:  # a subtree's figures need the structural analysis: compile
+        m = compile(model, overrides)
+    else:  # the whole model's statistics and report are kept in the cache
+        m, how = compile_cached(args, model, overrides)
+        _say(args, how)
     st = m.statistics.for_component(args.component) if args.component else m.statistics
     print(st)
     if args.report:
@@ -240,12 +425,18 @@ def _cmd_stats(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from acausal.compiled import compile
-
     options = _solver_options(args)
     model = load_model(args.model)
     # the parameters are compile()'s overrides: one path for their rules and errors
-    m = compile(model, parse_params(args.param, model))
+    m, how = compile_cached(args, model, parse_params(args.param, model))
+    _say(args, how)
+    if args.codegen:
+        options["codegen"] = True
+    if args.inputs:  # input time series: time, then one column per input
+        from acausal.solvers.simulation.inputs import read_inputs_csv
+
+        options.update(inputs=read_inputs_csv(args.inputs),
+                       input_interpolation=args.input_interpolation)
     res = m.simulate(args.stop_time, solver=args.solver, n_points=args.n_points,
                      progress=args.progress, **options)
     names = args.var or m.states
@@ -267,6 +458,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     for n in names:
         print(f"{n}(t={res.time[-1]:g}) = {res[n][-1]:.6g}")
     print(f"solver statistics: {res.stats}")
+    if args.codegen:
+        from acausal.solvers.c_build import summary
+
+        print(summary())
     return 0
 
 
@@ -290,6 +485,13 @@ _PARAM_HELP = ("override a parameter, structural parameter or start value by dot
                "parsed by the declared type (repeatable)")
 
 
+def _cache_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--no-cache", action="store_true",
+                        help="compile the model even if the cache holds it, and store nothing")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="say on stderr whether the model came from the cache")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for tests and docs)."""
     p = argparse.ArgumentParser(prog="acausal", description="acausal modelling language tools")
@@ -300,6 +502,7 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--param", action="append", metavar="PATH=VALUE",
                     help=_PARAM_HELP)
     st.add_argument("--report", action="store_true", help="also print the block report")
+    _cache_options(st)
     st.set_defaults(func=_cmd_stats)
     si = sub.add_parser("simulate", help="simulate a model")
     si.add_argument("model", help="MODULE:CLASS, MODULE a dotted name or a .py path")
@@ -314,17 +517,27 @@ def build_parser() -> argparse.ArgumentParser:
     si.add_argument("--atol", help="absolute tolerance per unit of nominal value (1e-8)")
     si.add_argument("--progress", action="store_true",
                     help="show a progress bar over simulated time")
+    si.add_argument("--inputs", metavar="FILE",
+                    help="top-level inputs as time series: a CSV file with a header, time in "
+                         "the first column, one column per input named by its path")
+    si.add_argument("--input-interpolation", default="linear",
+                    help="between the samples of --inputs: linear (default), hold, cubic")
     si.add_argument("--csv", metavar="FILE",
                     help="write time and the --var variables (default: every variable) to "
                          "this CSV file")
     si.add_argument("--plot", metavar="FILE", help="plot --var (default: the states) to a PNG")
     si.add_argument("--var", action="append",
                     help="variable to print, write and plot (repeatable; default: the states)")
+    si.add_argument("--codegen", action="store_true",
+                    help="evaluate the model as compiled C code (built once per machine and "
+                         "cached; prints whether it was cached or how long it took)")
+    _cache_options(si)
     si.set_defaults(func=_cmd_simulate)
-    from acausal.catalogue import DEFAULT_PATH
-
+    # the catalogue's own default (acausal.catalogue.DEFAULT_PATH), written out here: importing
+    # the catalogue imports the whole library, seconds that no other command should pay
+    default_catalogue = _PACKAGE_DIR.parent / "docs" / "library.md"
     ca = sub.add_parser("catalogue", help="write docs/library.md from the library's classes")
-    ca.add_argument("--out", default=str(DEFAULT_PATH), help=f"file ({DEFAULT_PATH})")
+    ca.add_argument("--out", default=str(default_catalogue), help=f"file ({default_catalogue})")
     ca.add_argument("--check", action="store_true",
                     help="only check that the file is current (exit 1 if stale)")
     ca.set_defaults(func=_cmd_catalogue)

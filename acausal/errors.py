@@ -169,6 +169,36 @@ class StructurallySingularError(AcausalError):
         super().__init__(message)
 
 
+class NoReferenceError(StructurallySingularError):
+    """The system is singular because a network of potentials has no reference: a circuit
+    without a ground, a chain of flanges without a fixed one (the equations fix only
+    differences of its potentials).
+
+    Attributes
+    ----------
+    networks : list[list[str]]
+        Per network without a reference, its connectors (the members of its connection
+        sets, then its unconnected connectors), as the model names them. The structural
+        attributes of :class:`StructurallySingularError` are those of the failed check.
+    """
+
+    def __init__(self, message: str, *, networks: list[list[str]] | None = None,
+                 **kwargs: Any) -> None:
+        self.networks = networks or []
+        super().__init__(message, **kwargs)
+
+
+class AssumedStartWarning(UserWarning):
+    """Initialization used start values that are not ``fixed`` as initial conditions (the
+    states that nothing else determines, as Modelica tools do), named in the message.
+
+    Issued once per ``initialize``/``simulate`` call that assumes any (Python shows an
+    identical repeat once). Silence it by fixing those start values (``fixed=True``) or
+    adding initial equations, per call with ``initialize(..., warn_assumed=False)``, or for
+    the session with ``warnings.filterwarnings("ignore", category=AssumedStartWarning)``.
+    """
+
+
 class IndexReductionError(StructurallySingularError):
     """Pantelides' algorithm could not reduce the index (nothing left to differentiate)."""
 
@@ -200,6 +230,19 @@ class SolverError(AcausalError):
         super().__init__(message)
 
 
+class OrbitError(SolverError):
+    """Newton's method on a periodic orbit diverged or did not converge
+    (:func:`acausal.analysis.periodic_orbit`); ``residual``, ``period`` and ``iterations``
+    are those of the last iterate."""
+
+    def __init__(self, message: str, *, residual: float = float("nan"),
+                 period: float = float("nan"), iterations: int = 0, **kw: Any) -> None:
+        self.residual = residual
+        self.period = period
+        self.iterations = iterations
+        super().__init__(message, **kw)
+
+
 class EvaluationError(AcausalError):
     """A NaN, infinity or division by zero was produced when evaluating the model."""
 
@@ -215,8 +258,92 @@ class EvaluationError(AcausalError):
         super().__init__(message)
 
 
+class BoundsError(SolverError):
+    """The solution left the ``min``/``max`` of a variable (Modelica's run-time check of the
+    bounds, see :mod:`acausal.solvers.bounds`).
+
+    Attributes
+    ----------
+    variable : str
+        The variable's name as declared (``"tank.p"``).
+    bound : float
+        The bound it crossed; `side` says which (``"min"`` or ``"max"``).
+    value : float
+        Its value at `time`, the first output point past the bound.
+    time : float
+        That output point (the crossing lies between it and the output point before).
+    partial_result : Result
+        The result up to the last output point before `time`.
+    violations : list
+        Every variable that left its bounds, each at its first output point past them
+        (:class:`acausal.solvers.bounds.Violation`), earliest first.
+    """
+
+    def __init__(self, message: str, *, variable: str = "", bound: float = float("nan"),
+                 side: str = "", value: float = float("nan"), time: float | None = None,
+                 partial_result: object = None, violations: list[Any] | None = None,
+                 solver: str = "") -> None:
+        super().__init__(message, time=time, solver=solver, variables=[variable],
+                         partial_result=partial_result)
+        self.variable = variable
+        self.bound = bound
+        self.side = side
+        self.value = value
+        self.violations = list(violations or [])
+
+
+class InitialBoundsError(InitializationError):
+    """A start value or the initial point lies outside a variable's ``min``/``max``.
+
+    Attributes
+    ----------
+    variable : str
+        The variable's name as declared.
+    bound : float
+        The bound; `side` is ``"min"`` or ``"max"``.
+    value : float
+        The offending value; `kind` says what it is: ``"fixed start value"`` or ``"start
+        value"`` (a guess) as given in the model, or ``"initial value"`` (what the
+        initialization computed).
+    time : float or None
+        The start time (None for a start value checked before the initialization).
+    """
+
+    def __init__(self, message: str, *, variable: str = "", bound: float = float("nan"),
+                 side: str = "", value: float = float("nan"), kind: str = "",
+                 time: float | None = None) -> None:
+        super().__init__(message, variables=[variable])
+        self.variable = variable
+        self.bound = bound
+        self.side = side
+        self.value = value
+        self.kind = kind
+        self.time = time
+
+
+class BoundsWarning(UserWarning):
+    """``simulate(..., bounds="warn")``: the solution left the ``min``/``max`` of variables
+    (the message lists each with its first output point past the bound)."""
+
+
+class IdentifiabilityWarning(UserWarning):
+    """:func:`~acausal.analysis.estimation.estimate`: the data cannot determine some
+    parameters (near-singular Fisher information; the message names them and the
+    criterion)."""
+
+
 class OptionError(AcausalError, ValueError):
     """An invalid option of a function (unknown solver name, bad time grid, ...)."""
+
+
+class FileFormatError(AcausalError, ValueError):
+    """A file given to a ``load`` (``Result.load``, ``CompiledModel.load``) is not in the
+    layout it reads; the message names the file and what is missing."""
+
+
+class DetachedModelError(AcausalError, RuntimeError):
+    """A :class:`~acausal.compiled.CompiledModel` loaded from a pickle keeps what simulating
+    needs, not the structural analysis; the message names the method that needs it."""
 
 
 class CompilerWarning(UserWarning):
@@ -226,13 +353,32 @@ class CompilerWarning(UserWarning):
     ``report()``."""
 
 
+class UnitError(ModelDefinitionError):
+    """A unit that cannot be parsed, or an equation, connection or parameter value whose
+    dimensions do not agree. ``problems`` lists every finding (one line each, naming the
+    equation as written, its component and source line, and the dimensions at odds)."""
+
+    def __init__(self, message: str, problems: list[str] | None = None) -> None:
+        super().__init__(message)
+        self.problems = list(problems or [])
+
+
+class UnitWarning(CompilerWarning):
+    """A dimensional inconsistency found with ``CompileOptions(units="warn")``."""
+
+
 class MissingDependencyError(AcausalError, ImportError):
     """A feature needs a package of an optional extra that is not installed."""
 
 
+class FMUExportError(AcausalError):
+    """An FMU cannot be exported: a model the export does not support yet (hybrid, dynamic
+    state selection), no C compiler, or a build that failed (the message names the cause)."""
+
+
 #: The optional extras of ``pyproject.toml`` and the packages each brings.
 EXTRAS = {"data": ("pandas",), "plot": ("matplotlib",), "control": ("control", "slycot"),
-          "sweeps": ("pandas", "dask")}
+          "sweeps": ("pandas", "dask"), "fmi": ("fmpy",)}
 
 
 def optional_import(module: str, extra: str, feature: str) -> Any:
@@ -251,7 +397,10 @@ def optional_import(module: str, extra: str, feature: str) -> Any:
 __all__ = [
     "close_names", "did_you_mean", "AcausalError", "ModelDefinitionError", "UnknownNameError",
     "ConnectError", "PartialModelError", "ParameterError", "Located", "BalanceError",
-    "StructurallySingularError", "IndexReductionError", "InitializationError", "SolverError",
-    "EvaluationError", "OptionError", "CompilerWarning", "MissingDependencyError",
+    "StructurallySingularError", "NoReferenceError", "AssumedStartWarning",
+    "IndexReductionError", "InitializationError", "SolverError",
+    "EvaluationError", "BoundsError", "InitialBoundsError", "BoundsWarning", "OptionError",
+    "IdentifiabilityWarning",
+    "CompilerWarning", "MissingDependencyError", "FMUExportError",
     "optional_import", "EXTRAS",
 ]

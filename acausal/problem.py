@@ -8,7 +8,8 @@ entry point (:func:`~acausal.solvers.simulate`, :func:`~acausal.solvers.initiali
 
 It lives in neither package on purpose: the compiler's back end
 (:mod:`acausal.compiler.backend.codegen`) produces it and the solvers consume it, so both
-import this module and it imports neither (only :mod:`acausal.errors`). The compiler thus
+import this module and it imports neither (only :mod:`acausal.errors` and
+:mod:`acausal.units`). The compiler thus
 never imports the solvers, which sit above it in the layer order, and a problem written by
 hand (:mod:`acausal.solvers.reference_problems`) needs no compilation.
 
@@ -30,6 +31,7 @@ import casadi as ca
 import numpy as np
 
 from acausal.errors import ParameterError, close_names, did_you_mean
+from acausal.units import convert_value
 
 __all__ = ["DAEProblem", "EventData", "StateSetData", "StructureConditions"]
 
@@ -212,6 +214,41 @@ def _as_column(value: Any, what: str) -> ca.SX:
     return ca.vec(sx)
 
 
+def _split(column: ca.SX) -> list[ca.SX]:
+    """The entries of an SX column as scalars (one call, not one indexing per entry)."""
+    return ca.vertsplit(column) if column.numel() else []
+
+
+def _scalar_outputs(given: dict[Any, Any]) -> tuple[dict[str, ca.SX], ca.SX]:
+    """``DAEProblem.outputs`` with str keys and scalar SX values, checked, and the column
+    of their values (what the packed function evaluates).
+
+    The common case, every value a scalar SX already (as the code generator gives them), is
+    checked with two concatenations of all values (a column of ``n`` entries and a row of
+    ``n`` entries hold ``n`` scalars and nothing else) and split back into new objects (as
+    the conversion one by one copies: changing a given SX in place later does not change
+    the problem); anything else is converted and checked one by one, and a non-scalar is
+    reported by its key."""
+    values = list(given.values())
+    n = len(values)
+    if values and all(type(v) is ca.SX for v in values):
+        try:
+            column, row = ca.vertcat(*values), ca.horzcat(*values)
+        except RuntimeError:  # sizes that do not concatenate: reported below, by key
+            column = row = None
+        keys = [str(k) for k in given]
+        if (column is not None and column.shape == (n, 1) and row.shape == (1, n)
+                and len(set(keys)) == n):
+            return dict(zip(keys, ca.vertsplit(column))), column
+    outputs: dict[str, ca.SX] = {}
+    for key, expr in given.items():
+        sx = ca.SX(expr)
+        if sx.shape != (1, 1):
+            raise ValueError(f"DAEProblem.outputs[{key!r}] must be scalar, got {sx.shape}")
+        outputs[str(key)] = sx
+    return outputs, (ca.vertcat(*outputs.values()) if outputs else _empty())
+
+
 def _as_array(value: Any, n: int, what: str) -> np.ndarray:
     arr = np.asarray(value if value is not None else [], dtype=float).ravel()
     if arr.size != n:
@@ -281,6 +318,12 @@ class DAEProblem:
     structure : StructureConditions, optional
         The parameter values the structure was decided with and the conditions on them
         (None: the structure depends on no parameter value); see :meth:`check_structure`.
+    units : dict of str to str
+        Declared unit of each output or parameter name that has one (``"der(x)"`` carries
+        the unit of ``x`` over ``s``); names without a unit are absent.
+    bounds : dict of str to (float, float)
+        ``min``/``max`` of the variables that declare one (``-inf``/``inf`` for the side not
+        given), checked on the start values and the solution.
 
     Notes
     -----
@@ -316,6 +359,8 @@ class DAEProblem:
     events: EventData | None = None
     state_sets: StateSetData | None = None
     structure: StructureConditions | None = None
+    units: dict[str, str] = field(default_factory=dict)
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     # ------------------------------------------------------------------ construction
     def __post_init__(self) -> None:
@@ -363,19 +408,18 @@ class DAEProblem:
         self.x_nominal = nominal
         self.z_start = _as_array(self.z_start, nz, "z_start")
 
-        outputs: dict[str, ca.SX] = {}
-        for key, expr in dict(self.outputs).items():
-            sx = ca.SX(expr)
-            if sx.shape != (1, 1):
-                raise ValueError(f"DAEProblem.outputs[{key!r}] must be scalar, got {sx.shape}")
-            outputs[str(key)] = sx
-        for i, n in enumerate(self.x_names):
-            outputs.setdefault(n, self.x[i])
-            outputs.setdefault(f"der({n})", self.ode[i])
-        for j, n in enumerate(self.z_names):
-            outputs.setdefault(n, self.z[j])
-        for k, n in enumerate(self.p_names):
-            outputs.setdefault(n, self.p[k])
+        outputs, column = _scalar_outputs(dict(self.outputs))
+        extra: list[ca.SX] = []   # the defaults, in the order they are added
+        for n, xi, di in zip(self.x_names, _split(self.x), _split(self.ode)):
+            for key, expr in ((n, xi), (f"der({n})", di)):
+                if key not in outputs:
+                    outputs[key] = expr
+                    extra.append(expr)
+        for names, syms in ((self.z_names, self.z), (self.p_names, self.p)):
+            for n, sym in zip(names, _split(syms)):
+                if n not in outputs:
+                    outputs[n] = sym
+                    extra.append(sym)
         self.outputs = outputs
 
         self.fixed = {str(k): float(v) for k, v in dict(self.fixed).items()}
@@ -395,16 +439,21 @@ class DAEProblem:
             raise ValueError("DAEProblem.initial_equation_names does not match "
                              "initial_equations")
         self.block_of_z = dict(self.block_of_z)
-        self._finish()
+        self.units = {str(k): str(v) for k, v in dict(self.units).items() if v}
+        self.bounds = {str(k): (float(lo), float(hi)) for k, (lo, hi) in dict(self.bounds).items()}
+        self._finish(ca.vertcat(column, *extra) if extra else column)
 
-    def _finish(self) -> None:
+    def _finish(self, out_column: ca.SX | None = None) -> None:
+        """The packed function (and the derived members) from the checked fields;
+        ``out_column`` is ``vertcat`` of the outputs' values when the caller has it."""
         # The packed function checks that every expression depends on t, x, z, p (and xdot)
         # only, and is what pickling ships.
+        if out_column is None:
+            out_column = ca.vertcat(*self.outputs.values()) if self.outputs else _empty()
         try:
             self._packed = ca.Function(
                 "acausal_problem", [self.t, self.x, self.z, self.p, self.xdot],
-                [self.ode, self.alg, self.initial_equations,
-                 ca.vertcat(*self.outputs.values()) if self.outputs else _empty()],
+                [self.ode, self.alg, self.initial_equations, out_column],
                 ["t", "x", "z", "p", "xdot"], ["ode", "alg", "initial_equations", "outputs"])
         except RuntimeError as err:
             raise ValueError(
@@ -511,7 +560,9 @@ class DAEProblem:
         Parameters
         ----------
         params : dict of str to float, array or None
-            Overrides by parameter name, or a full vector of length ``n_p``.
+            Overrides by parameter name, or a full vector of length ``n_p``. A value may be
+            a string with a unit (``"2 bar"``), converted to the parameter's declared unit
+            (:func:`acausal.units.convert_value`).
 
         Returns
         -------
@@ -544,9 +595,17 @@ class DAEProblem:
                 hint = f"; {did_you_mean(close)}" if close else ""
                 raise ParameterError(f"{self.name} has no parameter {key!r}{hint}",
                                      path=str(key), value=value)
+            quantity = False
             try:
-                values[k] = float(value)
-            except (TypeError, ValueError):
+                quantity = isinstance(value, str) and value.strip()[:1] in "+-.0123456789"
+                values[k] = (convert_value(value, self.units.get(key, ""), f"parameter {key}")
+                             if quantity else float(value))
+            except ValueError as exc:
+                if quantity:
+                    raise ParameterError(str(exc), path=str(key), value=value) from None
+                raise ParameterError(f"parameter {key!r} of {self.name} must be a real number,"
+                                     f" got {value!r}", path=str(key), value=value) from None
+            except TypeError:
                 raise ParameterError(f"parameter {key!r} of {self.name} must be a real number,"
                                      f" got {value!r}", path=str(key), value=value) from None
             if not self.p_min[k] <= values[k] <= self.p_max[k]:
@@ -604,7 +663,8 @@ class DAEProblem:
         state = {k: getattr(self, k) for k in (
             "x_names", "z_names", "p_names", "p_values", "x_start", "z_start", "fixed",
             "guesses", "inputs", "residual_names", "block_of_z", "initial_equation_names",
-            "name", "p_min", "p_max", "x_nominal", "state_sets", "structure")}
+            "name", "p_min", "p_max", "x_nominal", "state_sets", "structure", "units",
+            "bounds")}
         state["_packed_text"] = self._packed.serialize()
         state["_output_names"] = list(self.outputs)
         state["_uid"] = self._uid
@@ -624,7 +684,7 @@ class DAEProblem:
         self.t, self.x, self.z, self.p, self.xdot = packed.sx_in()
         self.ode, self.alg, self.initial_equations, out = packed.call(
             [self.t, self.x, self.z, self.p, self.xdot])
-        self.outputs = {n: out[i] for i, n in enumerate(names)}
+        self.outputs = dict(zip(names, _split(out)))
         if events is not None:
             meta, text = events
             f = ca.Function.deserialize(text)
@@ -633,7 +693,7 @@ class DAEProblem:
             ev = object.__new__(EventData)
             ev.__dict__.update(meta)
             self.events = ev.with_expressions([flags, *exprs])
-        self._finish()
+        self._finish(out)
         self._uid = uid
 
     def __repr__(self) -> str:

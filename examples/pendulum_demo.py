@@ -35,8 +35,8 @@ def main(argv: list[str] | None = None) -> int:
         print(model.statistics)
         res = model.simulate(stop, solver="idas", rtol=1e-8, atol=1e-10)
         res.to_pandas().to_csv(out / f"{cls.__name__}.csv")
-        ax = res.plot(names)
-        ax.figure.savefig(out / f"{cls.__name__}.png", dpi=110)
+        axes = np.atleast_1d(res.plot(names))  # one axis per unit
+        axes[0].figure.savefig(out / f"{cls.__name__}.png", dpi=110)
         if cls is Pendulum:
             drift = np.max(np.abs(res["x"] ** 2 + res["y"] ** 2 - 1.0))
             print(f"constraint drift over {stop} s: {drift:.2e}")

@@ -76,6 +76,7 @@ class ThermalNetwork(Model):
 
 class TornLoop(Model):
     """A state driving a nonlinear algebraic loop that tears to one iteration variable."""
+    omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
 
     k = Parameter(0.5)
     s = Variable(start=0.4)
@@ -86,7 +87,7 @@ class TornLoop(Model):
     def equations(self):
         yield der(self.s) == -self.s + self.x
         yield self.x == ac.exp(-self.y) + 0.1 * self.s
-        yield self.y == self.w + 1 + ac.sin(ac.time)
+        yield self.y == self.w + 1 + ac.sin(self.omega * ac.time)
         yield self.w == self.k * self.x * self.x + self.s
 
 
@@ -174,13 +175,14 @@ class FluidLine(Model):
 
 class SignalChain(Model):
     """Signal blocks: an input-free chain with a first-order lag."""
+    omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
 
     lag = FirstOrder(k=2.0, T=0.5)
     gain = Gain(k=-0.5)
     u = Variable()
 
     def equations(self):
-        yield self.u == ac.sin(ac.time) + self.gain.y.u
+        yield self.u == ac.sin(self.omega * ac.time) + self.gain.y.u
         connect(self.lag.y, self.gain.u)
         yield self.lag.u.u == self.u
 

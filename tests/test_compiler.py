@@ -331,12 +331,13 @@ def test_unbalanced_models_name_equations_and_variables():
     assert [v.name for v in ei.value.underdetermined_variables] == ["w"]
 
     class SameVar(Model):
+        omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
         x = Variable()
         y = Variable()
 
         def equations(self):
-            yield self.x == ac.sin(ac.time)
-            yield 2 * self.x == ac.cos(ac.time)
+            yield self.x == ac.sin(self.omega * ac.time)
+            yield 2 * self.x == ac.cos(self.omega * ac.time)
             yield self.y + self.x == 0 * ac.time + self.y * 0 + self.y * 1 + self.x * 1 + \
                 self.y * 2
 
@@ -348,13 +349,14 @@ def test_unbalanced_models_name_equations_and_variables():
 
 class Index2(Model):
     """x is prescribed, so der(x) = y needs the derivative of the constraint."""
+    omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
 
     x = Variable(start=0.0)
     y = Variable()
 
     def equations(self):
         yield der(self.x) == self.y
-        yield self.x == ac.sin(ac.time)
+        yield self.x == ac.sin(self.omega * ac.time)
 
 
 def test_state_selection_check_names_the_constraint():
@@ -365,7 +367,7 @@ def test_state_selection_check_names_the_constraint():
     e = ei.value
     assert "with index reduction off" in str(e).splitlines()[0]
     assert [(loc.name, loc.source.split(":")[0]) for loc in e.extra_equations] == [
-        ("x == sin(time)", "test_compiler.py")]
+        ("self.x == ac.sin(self.omega * ac.time) | flat: x == sin(time)", "test_compiler.py")]
     assert {v.name for v in e.underdetermined_variables} == {"y", "der(x)"}
     assert (e.system, e.n_equations, e.n_unknowns) == ("model", 2, 2)
 
@@ -498,10 +500,11 @@ def test_coefficients_varying_with_inputs_or_time_are_variable_coefficients():
     assert m.simulate(1.0, params={"u.u": 1.0})["x"][-1] == pytest.approx(0.5, rel=1e-6)
 
     class WithTime(Model):
+        omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
         x = Variable(start=0.0, fixed=True)
 
         def equations(self):
-            yield (2.0 + ac.sin(ac.time)) * der(self.x) == 1.0
+            yield (2.0 + ac.sin(self.omega * ac.time)) * der(self.x) == 1.0
 
     exact = quad(lambda t: 1.0 / (2.0 + np.sin(t)), 0.0, 2.0)[0]
     for rule, stats in (("permissive", ([], {"variable": 1})), ("conservative", ([1], {}))):

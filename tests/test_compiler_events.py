@@ -34,6 +34,7 @@ class Thermostat(Model):
 
 class Switched(Model):
     """A relation in a continuous equation, one of time and one of parameters only."""
+    omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
 
     a = Parameter(2.0)
     x = Variable(start=0.0, fixed=True)
@@ -41,7 +42,7 @@ class Switched(Model):
 
     def equations(self):
         yield der(self.x) == if_else(self.x < 1.0, 1.0, 0.5) + if_else(self.a > 1.0, 0.0, 5.0)
-        yield self.y == if_else(time >= 0.25, 1.0, 0.0) + if_else(sin(time) > 0.5, 1.0, 0.0)
+        yield self.y == if_else(time >= 0.25, 1.0, 0.0) + if_else(sin(self.omega * time) > 0.5, 1.0, 0.0)
 
 
 def test_a_continuous_model_has_no_discrete_part_and_keeps_its_flat_system():

@@ -291,6 +291,7 @@ def test_vector_variables_and_mechanics_operations():
 
 def test_der_of_expression_uses_chain_rule():
     class Chain(Model):
+        omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
         V = Variable()
         rho = Variable()
         q = Variable()
@@ -300,7 +301,7 @@ def test_der_of_expression_uses_chain_rule():
             yield der(self.V * self.rho * self.c) == self.q
             yield self.V == 1 + ac.time
             yield self.rho == 2 + ac.time ** 2
-            yield self.q == ac.sin(ac.time) + self.V * 0
+            yield self.q == ac.sin(self.omega * ac.time) + self.V * 0
 
     flat = ac.flatten(Chain)
     e = flat.equations[0]

@@ -85,6 +85,7 @@ class Redundant(Model):
 
 class Contradicting(Model):
     """``x + y = s`` and ``2x + 2y = 2s + A sin(t)``: 0 = A sin(t) after elimination."""
+    omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
 
     A = Parameter(1.0)
     s = Variable(start=1.0, fixed=True)
@@ -94,7 +95,7 @@ class Contradicting(Model):
     def equations(self):
         yield der(self.s) == -self.s + self.x
         yield self.x + self.y == self.s
-        yield 2 * self.x + 2 * self.y == 2 * self.s + self.A * ac.sin(ac.time)
+        yield 2 * self.x + 2 * self.y == 2 * self.s + self.A * ac.sin(self.omega * ac.time)
 
 
 class FloatingTriangle(Model):
@@ -234,8 +235,9 @@ def test_redundant_equations_are_named():
     e = info.value
     msg = str(e)
     assert "linearly dependent" in msg and "0 = 0" in msg and "redundant" in msg
-    assert [loc.name for loc in e.extra_equations] == ["(x+y) == s",
-                                                       "((2.*x)+(2.*y)) == (2.*s)"]
+    assert [loc.name for loc in e.extra_equations] == [  # as written, then the flat form
+        "self.x + self.y == self.s | flat: (x+y) == s",
+        "2 * self.x + 2 * self.y == 2 * self.s | flat: ((2.*x)+(2.*y)) == (2.*s)"]
     lines = [loc.source for loc in e.extra_equations]
     assert lines[0].startswith("test_linear_reduce.py:") and lines[0] != lines[1]
     for loc in e.extra_equations:

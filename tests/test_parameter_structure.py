@@ -23,6 +23,7 @@ from acausal.solvers import sweep
 
 class HiddenByParameters(Model):
     """The issue's system with parameter coefficients."""
+    omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
 
     C = Parameter(1e-3)
     R = Parameter(10.0)
@@ -33,11 +34,12 @@ class HiddenByParameters(Model):
     def equations(self):
         yield self.C * der(self.v1) - self.C * der(self.v3) - self.i == 0
         yield -self.C * der(self.v1) + self.C * der(self.v3) + self.v3 / self.R == 0
-        yield -self.i == ac.sin(ac.time)
+        yield -self.i == ac.sin(self.omega * ac.time)
 
 
 class HiddenByNumbers(Model):
     """The same system with ``1e-3`` written instead of ``C``."""
+    omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
 
     R = Parameter(10.0)
     v1 = Variable(start=0.0, fixed=True)
@@ -47,7 +49,7 @@ class HiddenByNumbers(Model):
     def equations(self):
         yield 1e-3 * der(self.v1) - 1e-3 * der(self.v3) - self.i == 0
         yield -1e-3 * der(self.v1) + 1e-3 * der(self.v3) + self.v3 / self.R == 0
-        yield -self.i == ac.sin(ac.time)
+        yield -self.i == ac.sin(self.omega * ac.time)
 
 
 class CancelledByEqualValues(Model):
@@ -55,6 +57,7 @@ class CancelledByEqualValues(Model):
     (the ``der(v3)`` terms cancel on the values, not on the expressions). Then, by hand,
     ``der(v1) - der(v3) = i/C1`` and ``v3/R = C2 (der(v1) - der(v3))``: ``v3 = -R (C2/C1)
     sin t``."""
+    omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
 
     C1 = Parameter(1e-3)
     C2 = Parameter(2e-3)
@@ -67,7 +70,7 @@ class CancelledByEqualValues(Model):
     def equations(self):
         yield self.C1 * der(self.v1) - self.C1 * der(self.v3) - self.i == 0
         yield -self.C2 * der(self.v1) + self.C3 * der(self.v3) + self.v3 / self.R == 0
-        yield -self.i == ac.sin(ac.time)
+        yield -self.i == ac.sin(self.omega * ac.time)
 
 
 def _closed_form(t: np.ndarray, R: float, C: float) -> tuple[np.ndarray, np.ndarray]:

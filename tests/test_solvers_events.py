@@ -173,3 +173,15 @@ def test_fixed_time_event(solver: str) -> None:
     assert [e.time for e in ev] == [0.5] and ev[0].changes == {"d": (0.0, 1.0)}
     assert list(res.time) == [0.0, 0.5, 0.5, 1.0]
     assert res.final("x") == pytest.approx(0.5, rel=1e-6)
+
+
+def test_progress_bar_of_a_hybrid_run_reaches_the_stop_time(capsys):
+    """``progress=True`` showed nothing for hybrid runs; the bar now follows the simulated
+    time through the events to the stop time."""
+    import acausal as ac
+    from acausal.library.demos import BouncingBall
+
+    res = ac.compile(BouncingBall).simulate(2.0, progress=True)
+    assert len(res.events) > 1
+    err = capsys.readouterr().err
+    assert "simulate BouncingBall" in err and "100%" in err

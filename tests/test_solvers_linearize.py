@@ -113,3 +113,25 @@ def test_unknown_names_are_rejected_with_suggestions():
         linearize(P, outputs=["mass.S"])
     with pytest.raises(UnknownNameError, match="mass.v"):
         linearize(P, at={"mass.vv": 1.0})
+
+
+def test_a_relation_on_an_input_takes_the_branch_of_the_given_input_value():
+    """der(x) = (u if u < 1 else 1) - x: B = 1 below the switch, 0 above it (the relation
+    is a zero crossing since inputs vary in time; linearize must evaluate it at the given
+    input, not keep its value at the default input)."""
+    import acausal as ac
+    from acausal.connectors import RealInput
+
+    class Saturated(ac.Model):
+        u = RealInput()
+        x = ac.Variable(start=0.0, fixed=True)
+
+        def equations(self):
+            yield ac.der(self.x) == ac.if_else(self.u.u < 1, self.u.u, 1.0) - self.x
+
+    P = ac.compile(Saturated).problem
+    below = linearize(P, params={"u.u": 0.5})
+    above = linearize(P, params={"u.u": 2.0})
+    np.testing.assert_allclose(below.A, [[-1.0]])
+    np.testing.assert_allclose(below.B, [[1.0]])
+    np.testing.assert_allclose(above.B, [[0.0]])

@@ -1,5 +1,6 @@
-"""The compiler driver: flatten → events → aliases → graph → hidden constraints → check →
-index reduction → BLT → tearing → causal plan (→ the alternatives of dynamic state selection).
+"""The compiler driver: flatten (with the unit check) → events → aliases → graph → hidden
+constraints → check → index reduction → BLT → tearing → causal plan (→ the alternatives of
+dynamic state selection).
 
 Each stage is a function of its input in its own module; this file only composes them, times
 them and keeps every intermediate on the :class:`~acausal.compiler.structure.causal.
@@ -118,9 +119,11 @@ def _state_sets(g: SymbolicGraph, flat: FlatSystem, pres: PantelidesResult,
 def compile_structure(model: Any, overrides: Mapping[str, Any] | None = None,
                       options: CompileOptions | None = None) -> CausalSystem:
     """Flatten and analyse ``model``: the structural half of :func:`acausal.compile`."""
+    opts = options or CompileOptions()
+    opts.check()
     t0 = _time.perf_counter()
-    flat = flatten(model, overrides)
+    flat = flatten(model, overrides, units=opts.units)
     t_flat = _time.perf_counter() - t0
-    cs = analyse_structure(flat, options)
+    cs = analyse_structure(flat, opts)
     cs.timings = {"flatten": t_flat, **cs.timings}
     return cs

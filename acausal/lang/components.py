@@ -17,8 +17,10 @@ symbols).
 
 from __future__ import annotations
 
+import ast
 import inspect
 from collections.abc import Iterable, Iterator
+from functools import lru_cache
 from typing import Any
 
 import casadi as ca
@@ -56,7 +58,7 @@ def _reject_classes_as_members(cls: type) -> None:
             continue
         if value.__qualname__ == f"{cls.__qualname__}.{name}":
             continue  # a nested class definition
-        where = cls.__dict__.get("_class_source", "")
+        where = cls._class_source
         try:
             lines, start = inspect.getsourcelines(cls)
             for k, line in enumerate(lines):
@@ -71,20 +73,74 @@ def _reject_classes_as_members(cls: type) -> None:
             "(a class attribute declares a sub-component only as an instance)")
 
 
+@lru_cache(maxsize=512)
+def _class_lines(path: str) -> dict[str, list[int]]:
+    """Qualified name -> line numbers of the ``class`` statements of a source file, from one
+    parse of the file (``inspect.getsourcelines`` parses the whole file again for every
+    class: 4.5 s of importing the library)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            tree = ast.parse(fh.read())
+    except (OSError, SyntaxError, ValueError, UnicodeDecodeError):
+        return {}
+    out: dict[str, list[int]] = {}
+
+    def visit(node: ast.AST, prefix: str) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.ClassDef):
+                name = prefix + child.name
+                first = min([child.lineno] + [d.lineno for d in child.decorator_list])
+                out.setdefault(name, []).append(first)
+                visit(child, name + ".")
+            elif isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                visit(child, f"{prefix}{child.name}.<locals>.")
+            else:
+                visit(child, prefix)
+
+    visit(tree, "")
+    return out
+
+
+def _find_class_source(cls: type) -> str:
+    """``"file.py:line"`` of the class statement of ``cls`` (``""`` when it has no file)."""
+    try:
+        path = inspect.getsourcefile(cls)
+    except (OSError, TypeError):
+        return ""
+    if not path:
+        return ""
+    lines = _class_lines(path).get(cls.__qualname__, [])
+    if len(lines) == 1:
+        return f"{path}:{lines[0]}"
+    try:  # two classes of one name in one scope: let inspect decide
+        return f"{path}:{inspect.getsourcelines(cls)[1]}"
+    except (OSError, TypeError):
+        return ""
+
+
+class _ClassSource:
+    """``cls._class_source``: where the class statement is, found on first use (most classes
+    of a library never need it) and kept on that class."""
+
+    def __get__(self, obj: object, owner: type) -> str:
+        value = owner.__dict__.get("_class_source_value")
+        if value is None:
+            value = _find_class_source(owner)
+            type.__setattr__(owner, "_class_source_value", value)
+        return value
+
+
 class Component:
     """Common base of :class:`Connector` and :class:`Model`: declarations, modifications
     and the user hooks ``setup()``/``declare()``; elaborated by the compiler."""
 
     _partial = False
+    _class_source = _ClassSource()
 
     def __init_subclass__(cls, partial: bool = False, **kw: Any) -> None:
         super().__init_subclass__(**kw)
         cls._partial = partial
         cls._declarations = _collect_declarations(cls)
-        try:
-            cls._class_source = f"{inspect.getsourcefile(cls)}:{inspect.getsourcelines(cls)[1]}"
-        except (OSError, TypeError):
-            cls._class_source = ""
         _reject_classes_as_members(cls)
 
     def __init__(self, **modifications: Any) -> None:

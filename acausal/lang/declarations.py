@@ -66,7 +66,10 @@ class Variable(Declaration):
     fixed : bool, optional
         If true, ``start`` is an initial condition.
     nominal, unit, min, max, description :
-        Metadata; ``min``/``max`` are checked on start values and reported.
+        Metadata; ``min``/``max`` are bounds that ``simulate`` enforces: a start value
+        outside them, or an initial value, raises ``InitialBoundsError``; the solution is
+        checked at every output point (``simulate(..., bounds="error" | "warn" | "off")``,
+        see ``acausal.solvers.bounds``).
     shape : int or tuple
         Vector or matrix variable; flattens to indexed scalars (``r[0]``, ``R[1,2]``).
     state_select : str
@@ -165,7 +168,14 @@ class Parameter(Declaration):
 
 
 class Constant(Declaration):
-    """A literal constant, substituted into the equations as a number."""
+    """A literal constant, substituted into the equations as a number.
+
+    A scalar constant with a ``unit`` keeps its unit through the unit check (it is a symbol
+    until then, and its value afterwards): ``unit_force = Constant(1.0, unit="N")`` is how a
+    model writes an equation whose sides mix dimensions on purpose, as the Modelica
+    Standard Library does with its ``unitForce``/``unitCurrent`` constants (a bare number
+    has an unknown unit, see :mod:`acausal.compiler.frontend.unit_check`).
+    """
 
     def __init__(self, value: Any, *, unit: str = "", description: str = "") -> None:
         super().__init__()

@@ -24,7 +24,16 @@ from typing import Any
 
 from acausal.connectors import HeatPort, Pin, RealInput, RealOutput
 from acausal.connectors import RotationalFlange as Flange
-from acausal.lang import Equation, Model, Parameter, StructuralParameter, Variable, der, time
+from acausal.lang import (
+    Constant,
+    Equation,
+    Model,
+    Parameter,
+    StructuralParameter,
+    Variable,
+    der,
+    time,
+)
 from acausal.lang.events import Discrete, sample, when
 from acausal.math import if_else, pi, sin
 
@@ -379,6 +388,7 @@ class IdealOpAmpLimited(Model):
     VMin = Pin()
     vin = Variable(unit="V", description="input voltage in_p.v - in_n.v")
     s = Variable(unit="1", start=0.0, description="path parameter of the characteristic")
+    unit_voltage = Constant(1.0, unit="V", description="1 V: voltage of the path parameter")
 
     def equations(self) -> Iterator[Equation]:
         yield self.in_p.i == 0
@@ -387,7 +397,7 @@ class IdealOpAmpLimited(Model):
         yield self.VMin.i == 0
         yield self.vin == self.in_p.v - self.in_n.v
         s, lo, hi = self.s, self.s < -1, self.s > 1
-        yield self.vin == if_else(lo, s + 1, if_else(hi, s - 1, 0.0))
+        yield self.vin == if_else(lo, s + 1, if_else(hi, s - 1, 0.0)) * self.unit_voltage
         linear = (self.VMax.v - self.VMin.v) * s / 2 + (self.VMax.v + self.VMin.v) / 2
         yield self.out.v == if_else(lo, self.VMin.v, if_else(hi, self.VMax.v, linear))
 
@@ -692,11 +702,16 @@ class IdealSemiconductor(OnePort, partial=True):
     Vknee = Parameter(0.0, unit="V", min=0.0, description="forward threshold voltage")
     s = Variable(unit="1", description="path parameter of the characteristic")
     off = Discrete(True, kind="boolean", description="blocking")
+    # Modelica's unitCurrent/unitVoltage: s is dimensionless, converted explicitly
+    unit_current = Constant(1.0, unit="A", description="1 A: current of the path parameter")
+    unit_voltage = Constant(1.0, unit="V", description="1 V: voltage of the path parameter")
 
     def equations(self):
         yield from super().equations()
-        yield self.v == self.s * if_else(self.off, 1.0, self.Ron) + self.Vknee
-        yield self.i == self.s * if_else(self.off, self.Goff, 1.0) + self.Goff * self.Vknee
+        yield self.v == (self.s * self.unit_current) * if_else(self.off, 1.0, self.Ron) + \
+            self.Vknee
+        yield self.i == (self.s * if_else(self.off, self.Goff, 1.0)) * self.unit_voltage + \
+            self.Goff * self.Vknee
 
 
 class IdealDiode(IdealSemiconductor):

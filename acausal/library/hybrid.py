@@ -22,7 +22,7 @@ from typing import Any
 
 import casadi as ca
 
-from acausal.lang import Equation, Model, Variable
+from acausal.lang import Constant, Equation, Model, Variable
 from acausal.lang.events import Discrete, pre
 from acausal.math import if_else, noEvent
 
@@ -94,7 +94,12 @@ class PartialFriction(Model, partial=True):
         ``sa``: the path parameter.
     """
 
-    sa = Variable(description="path parameter of the friction characteristic")
+    sa = Variable(unit="1", description="path parameter of the friction characteristic")
+    # Modelica's unitForce/unitAcceleration: the path parameter is dimensionless, so the
+    # mode equations convert it explicitly (rotational subclasses: N.m and rad/s2)
+    unit_force = Constant(1.0, unit="N", description="1 N: force of the path parameter")
+    unit_acceleration = Constant(1.0, unit="m/s2",
+                                 description="1 m/s2: acceleration of the path parameter")
     locked = Discrete(False, kind="boolean", description="stuck")
     mode = Discrete(UNKNOWN, kind="integer",
                     description="1 forward, 0 stuck, -1 backward, 2 free, 3 unknown")
@@ -110,8 +115,9 @@ class PartialFriction(Model, partial=True):
         """
         pm = pre(self.mode)
         sa = self.sa
-        start_forward = _all(pm == STUCK, sa > f0_max)
-        start_backward = _all(pm == STUCK, sa < -f0_max)
+        f0 = f0_max / self.unit_force
+        start_forward = _all(pm == STUCK, sa > f0)
+        start_backward = _all(pm == STUCK, sa < -f0)
         stop_forward = _all(v <= 0, noEvent(a <= 0))
         stop_backward = _all(v >= 0, noEvent(a >= 0))
         from_rest = if_else(v > 0, FORWARD, if_else(v < 0, BACKWARD, STUCK))
@@ -126,13 +132,13 @@ class PartialFriction(Model, partial=True):
         yield self.mode == mode
         yield self.locked == (self.mode == STUCK)
         m = self.mode
-        yield a == if_else(self.locked, 0.0,
-                           if_else(m == FORWARD, sa - f0_max,
-                                   if_else(m == BACKWARD, sa + f0_max, sa)))
+        yield a == self.unit_acceleration * if_else(
+            self.locked, 0.0, if_else(m == FORWARD, sa - f0,
+                                      if_else(m == BACKWARD, sa + f0, sa)))
 
     def friction_force(self, forward: Any, backward: Any) -> Any:
         """The friction force ``f``: ``sa`` while stuck, ``forward`` while sliding forward,
         ``backward`` while sliding backward, 0 while free (or before the start event)."""
         m = self.mode
-        return if_else(self.locked, self.sa,
+        return if_else(self.locked, self.sa * self.unit_force,
                        if_else(m == FORWARD, forward, if_else(m == BACKWARD, backward, 0.0)))

@@ -15,7 +15,15 @@ from typing import Any
 
 from acausal.connectors import RealInput, RealOutput
 from acausal.connectors import RotationalFlange as Flange
-from acausal.lang import Equation, Model, Parameter, StructuralParameter, Variable, der
+from acausal.lang import (
+    Constant,
+    Equation,
+    Model,
+    Parameter,
+    StructuralParameter,
+    Variable,
+    der,
+)
 from acausal.lang.events import Discrete
 from acausal.library.hybrid import PartialFriction
 from acausal.math import if_else, noEvent, pi
@@ -89,6 +97,9 @@ class BearingFriction(PartialFriction):
         at least ``tau_Coulomb``).
     """
 
+    unit_force = Constant(1.0, unit="N.m", description="1 N.m: torque of the path parameter")
+    unit_acceleration = Constant(1.0, unit="rad/s2",
+                                 description="1 rad/s2: acceleration of the path parameter")
     tau_prop = Parameter(0.0, unit="N.m.s/rad", min=0.0, description="viscous friction coefficient")
     tau_Coulomb = Parameter(1.0, unit="N.m", min=0.0, description="Coulomb friction torque")
     tau_Stiction = Parameter(1.0, unit="N.m", min=0.0, description="breakaway (stiction) torque")
@@ -129,6 +140,9 @@ class Clutch(PartialFriction):
         friction, >= 1, 1), ``cgeo`` [m] (geometry constant, 1), ``fn_max`` [N] (1).
     """
 
+    unit_force = Constant(1.0, unit="N.m", description="1 N.m: torque of the path parameter")
+    unit_acceleration = Constant(1.0, unit="rad/s2",
+                                 description="1 rad/s2: acceleration of the path parameter")
     mu = Parameter(0.5, unit="1", min=0.0, description="friction coefficient")
     peak = Parameter(1.0, unit="1", min=1.0, description="stiction / Coulomb friction")
     cgeo = Parameter(1.0, unit="m", min=0.0, description="geometry constant")

@@ -22,12 +22,44 @@ metrics) with python-control. The problem type itself lives in :mod:`acausal.pro
 shared with the compiler, which never imports this package.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 from acausal.problem import DAEProblem
-from acausal.solvers.initialization import InitializationInfo, initialize
-from acausal.solvers.linearization import linearize
-from acausal.solvers.result import Result
-from acausal.solvers.simulation import SOLVERS, simulate
-from acausal.solvers.sweeps import sweep
+
+if TYPE_CHECKING:
+    from acausal.solvers.initialization import InitializationInfo, initialize
+    from acausal.solvers.linearization import linearize
+    from acausal.solvers.result import Result
+    from acausal.solvers.simulation import SOLVERS, simulate
+    from acausal.solvers.sweeps import sweep
 
 __all__ = ["DAEProblem", "simulate", "initialize", "Result", "linearize", "sweep",
            "InitializationInfo", "SOLVERS"]
+
+
+def __getattr__(name: str) -> Any:
+    """The solvers' entry points, each imported when first used (PEP 562), so that importing
+    one submodule (``acausal.solvers.c_build``, ``acausal.solvers.result``) does not load
+    SciPy's optimizers, the integrators' runners and the sweep machinery with it."""
+    if name in ("InitializationInfo", "initialize"):
+        from acausal.solvers import initialization as module
+    elif name == "linearize":
+        from acausal.solvers import linearization as module
+    elif name == "Result":
+        from acausal.solvers import result as module
+    elif name in ("SOLVERS", "simulate"):
+        from acausal.solvers import simulation as module
+    elif name == "sweep":
+        from acausal.solvers import sweeps as module
+    else:
+        raise AttributeError(f"module 'acausal.solvers' has no attribute {name!r}")
+    value = getattr(module, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    """Every public name, the lazy ones included."""
+    return sorted(set(globals()) | set(__all__))

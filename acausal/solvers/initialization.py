@@ -28,6 +28,7 @@ values are inputs of those functions.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -36,7 +37,12 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from acausal.compiler.structure.matching import augment, dulmage_mendelsohn, maximum_matching
-from acausal.errors import EvaluationError, InitializationError, UnknownNameError
+from acausal.errors import (
+    AssumedStartWarning,
+    EvaluationError,
+    InitializationError,
+    UnknownNameError,
+)
 from acausal.solvers.counters import BUILD_COUNTS
 
 if TYPE_CHECKING:
@@ -44,7 +50,7 @@ if TYPE_CHECKING:
 
     from acausal.problem import DAEProblem
 
-__all__ = ["initialize", "InitializationInfo", "nonfinite_outputs"]
+__all__ = ["initialize", "InitializationInfo", "nonfinite_outputs", "assumed_start_message"]
 
 
 @dataclass
@@ -325,7 +331,7 @@ def nonfinite_outputs(problem: DAEProblem, t: float, x: np.ndarray, z: np.ndarra
 
 def initialize(problem: DAEProblem, params: Mapping[str, float] | np.ndarray | None = None,
                t0: float = 0.0, steady_state: bool = False, *, full_output: bool = False,
-               tol: float = 1e-8) -> Any:
+               tol: float = 1e-8, warn_assumed: bool = True) -> Any:
     """Find consistent initial values of the states and algebraic variables.
 
     Parameters
@@ -342,6 +348,12 @@ def initialize(problem: DAEProblem, params: Mapping[str, float] | np.ndarray | N
         Also return an :class:`InitializationInfo` (assumed-fixed states, method, residual).
     tol : float
         Accepted residual, relative to ``max(1, max|w|)``.
+    warn_assumed : bool
+        Warn (:class:`~acausal.errors.AssumedStartWarning`, once per call) when start values
+        that are not fixed were used as initial conditions, naming those states and values.
+        Python shows a repeated identical warning once (a sweep of one model: once); the
+        ``warnings`` filters silence it (``warnings.filterwarnings("ignore",
+        category=AssumedStartWarning)``), as do ``fixed=True`` or initial equations.
 
     Returns
     -------
@@ -374,4 +386,20 @@ def initialize(problem: DAEProblem, params: Mapping[str, float] | np.ndarray | N
             system = _InitSystem(problem, bool(steady_state))
             problem._cache[key] = system
     x0, z0, info = system.solve(p, float(t0), tol)
+    if warn_assumed and info.assumed_fixed:
+        warnings.warn(AssumedStartWarning(assumed_start_message(problem, info.assumed_fixed)),
+                      stacklevel=2)
     return (x0, z0, info) if full_output else (x0, z0)
+
+
+def assumed_start_message(problem: DAEProblem, names: list[str], limit: int = 10) -> str:
+    """The text of :class:`~acausal.errors.AssumedStartWarning`: which states' start values
+    (with the values) initialization took as initial conditions, and how to say so."""
+    start = dict(zip(problem.x_names, problem.x_start))
+    shown = ", ".join(f"{n} = {start[n]:g}" if n in start else n for n in names[:limit])
+    more = f", ... ({len(names) - limit} more)" if len(names) > limit else ""
+    return (f"initialization of {problem.name}: the start values of {len(names)} state(s) "
+            f"are not fixed and no initial equation determines them, so they were assumed "
+            f"fixed: {shown}{more}. Declare them with fixed=True (or write initial equations) "
+            f"to say so; warnings.filterwarnings('ignore', category=AssumedStartWarning) "
+            f"silences this.")

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
+from acausal.compiler.backend.events import condition_values
 from acausal.errors import SolverError, UnknownNameError, optional_import
 from acausal.solvers.counters import BUILD_COUNTS
 from acausal.solvers.initialization import initialize
@@ -104,7 +105,8 @@ def _operating_point(problem: DAEProblem, at: Any, params: Mapping[str, float] |
 
 def _with_discrete_start(P: DAEProblem, params: Mapping[str, float] | None) -> np.ndarray:
     """The parameter vector with the discrete entries of a hybrid problem at their start
-    values (those named in `params` keep the given value)."""
+    values and its frozen relations at their values for these parameters and inputs (those
+    named in `params` keep the given value)."""
     p = P.parameter_vector(params)
     ev = P.events
     if ev is not None:
@@ -112,6 +114,14 @@ def _with_discrete_start(P: DAEProblem, params: Mapping[str, float] | None) -> n
         for i, name in enumerate(P.p_names[ev.d_offset:ev.d_offset + ev.n_d]):
             if name not in given:
                 p[ev.d_offset + i] = ev.d_start[i]
+        # the relations on the parameters and inputs as they are at this point (a relation
+        # on an input given in `params` takes the branch of that value)
+        n = ev.n_conditions
+        cond = condition_values(P, p)
+        first = ev.d_offset + ev.n_d - n
+        for k, name in enumerate(P.p_names[first:first + n]):
+            if name not in given and np.isfinite(cond[k]):
+                p[first + k] = cond[k]
     return p
 
 

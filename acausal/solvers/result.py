@@ -5,12 +5,19 @@ algebraic variables at the output points, plus the parameter vector. Any other m
 variable - aliases, explicitly solved variables, derivatives ``der(name)``, parameters - is
 computed on first access from its CasADi expression, vectorized over the time grid with
 ``Function.map``, and then kept.
+
+The reading API (``r["name"]``, ``names``, ``final``, ``to_pandas``, ``plot``, ``save``) is
+:class:`ResultBase`'s, shared by :class:`Result` and by :class:`SavedResult`, the plain
+columns that :meth:`ResultBase.load` reads back from a file (formats in
+:mod:`acausal.solvers.result_io`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+import html
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -21,10 +28,14 @@ if TYPE_CHECKING:
     import pandas as pd
 
     from acausal.problem import DAEProblem
+    from acausal.solvers import result_io
     from acausal.solvers.initialization import InitializationInfo
     from acausal.solvers.problem_functions import ProblemFunctions
 
-__all__ = ["Result", "EventRecord"]
+__all__ = ["Result", "ResultBase", "SavedResult", "EventRecord", "NO_UNIT"]
+
+NO_UNIT = "(no unit)"
+"""Y label of the axis of :meth:`ResultBase.plot` that holds the names without a unit."""
 
 
 @dataclass
@@ -50,7 +61,248 @@ class EventRecord:
     changes: dict[str, tuple[float, float]] = field(default_factory=dict)
 
 
-class Result:
+class ResultBase:
+    """The reading API of a result: trajectories by name over :attr:`time`.
+
+    Subclasses provide :attr:`names`, :attr:`params`, :attr:`units`, :attr:`states` and
+    ``_evaluate(name)`` (the stored array, raising :class:`~acausal.errors.UnknownNameError`
+    for a name that is not there); everything a user reads goes through the methods here,
+    whether the result comes from a simulation (:class:`Result`) or from a file
+    (:class:`SavedResult`).
+    """
+
+    time: np.ndarray
+    stats: dict[str, Any]
+    status: str
+    events: list[EventRecord]
+
+    # -- what a subclass provides ----------------------------------------------------------
+    @property
+    def names(self) -> list[str]:  # pragma: no cover - abstract
+        """Every readable name."""
+        raise NotImplementedError
+
+    @property
+    def states(self) -> list[str]:  # pragma: no cover - abstract
+        """Names of the states (what :meth:`plot` draws by default)."""
+        raise NotImplementedError
+
+    @property
+    def params(self) -> dict[str, float]:  # pragma: no cover - abstract
+        """Parameter values by name."""
+        raise NotImplementedError
+
+    @property
+    def units(self) -> dict[str, str]:  # pragma: no cover - abstract
+        """Declared unit by name, for the names that have one."""
+        raise NotImplementedError
+
+    @property
+    def model_name(self) -> str:  # pragma: no cover - abstract
+        """Name of the simulated model (may be empty for a loaded file)."""
+        raise NotImplementedError
+
+    def _evaluate(self, name: str) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _evaluate_all(self) -> None:
+        """Hook: compute every name at once before a full table is read (default: no-op)."""
+
+    # -- reading -------------------------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self.time)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.names
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Trajectory of `name` at the output times (a copy).
+
+        Raises
+        ------
+        UnknownNameError
+            `name` is not in the result; the message suggests close names.
+        """
+        return self._evaluate(name).copy()
+
+    def final(self, name: str) -> float:
+        """Value of `name` at the last output time."""
+        val = self._evaluate(name)
+        if not len(val):
+            raise ValueError(f"the result of {self.model_name} has no time points")
+        return float(val[-1])
+
+    def unit(self, name: str) -> str:
+        """Declared unit of `name` (``""`` when it has none; an unknown name raises)."""
+        self._evaluate(name)
+        return self.units.get(name, "")
+
+    def to_pandas(self, names: Sequence[str] | str | None = None) -> pd.DataFrame:
+        """A DataFrame indexed by time with one column per name (default: all names)."""
+        pd = optional_import("pandas", "data", "Result.to_pandas()")
+
+        if isinstance(names, str):
+            names = [names]
+        if names is None:
+            names = self.names
+            self._evaluate_all()
+        data = {n: self._evaluate(n) for n in names}
+        return pd.DataFrame(data, index=pd.Index(self.time, name="time"))
+
+    def plot(self, names: Iterable[str] | str | None = None, ax: Any = None,
+             **kwargs: Any) -> Any:
+        """Plot trajectories against time with matplotlib, one axis per unit.
+
+        Without `ax`, the names are grouped by their declared unit (:attr:`units`) onto
+        stacked axes sharing the time axis, in the order their units first appear among
+        `names`, each labelled with its unit and a legend of its names; the names without
+        a unit share a last axis labelled ``"(no unit)"`` (:data:`NO_UNIT`). Pressure in Pa
+        and position in m thus never share a scale.
+
+        Parameters
+        ----------
+        names : str or list of str, optional
+            Variables to plot (default: the states).
+        ax : matplotlib.axes.Axes, optional
+            One axes to draw every name into (labelled with the unit when they share one);
+            a new figure is made when omitted.
+        **kwargs
+            Passed to ``Axes.plot``.
+
+        Returns
+        -------
+        matplotlib.axes.Axes or list of matplotlib.axes.Axes
+            `ax` when given; else the one axes when there is one unit, or the list of axes
+            from top to bottom (as ``plt.subplots`` squeezes its result).
+        """
+        plt = optional_import("matplotlib.pyplot", "plot", "Result.plot()")
+
+        if names is None:
+            names = self.states
+        elif isinstance(names, str):
+            names = [names]
+        names = list(names)
+        values = {n: self._evaluate(n) for n in names}  # unknown names fail before drawing
+        units = self.units
+        if ax is not None:
+            groups = [(_unit_label(names, units), names)]
+            axes = [ax]
+        else:
+            groups = _unit_groups(names, units) or [("", [])]
+            _, grid = plt.subplots(len(groups), 1, sharex=True, squeeze=False,
+                                   figsize=(6.4, 1.0 + 2.4 * len(groups)))
+            axes = list(grid[:, 0])
+        for a, (label, group) in zip(axes, groups):
+            for n in group:
+                a.plot(self.time, values[n], label=n, **kwargs)
+            if label:
+                a.set_ylabel(label)
+            if group:
+                a.legend()
+        axes[-1].set_xlabel("time [s]")
+        if ax is not None:
+            return ax
+        return axes[0] if len(axes) == 1 else axes
+
+    # -- files, display ------------------------------------------------------------------
+    def save(self, path: str | Path, names: Iterable[str] | None = None, *,
+             parameters: bool = True) -> Path:
+        """Write time and trajectories to a file; the suffix picks the format.
+
+        ``.mat``: the trajectory layout of OpenModelica and Dymola (parameters in
+        ``data_1``, trajectories in ``data_2``, units in the descriptions), read by their
+        tools and post-processors; ``.csv``: a plain table (``time`` then one column per
+        name); ``.parquet``, ``.h5``/``.hdf5``: the same table through pandas (needs
+        pyarrow or PyTables). See :mod:`acausal.solvers.result_io`.
+
+        Parameters
+        ----------
+        path : str or Path
+            File to write (overwritten).
+        names : iterable of str, optional
+            Names to write (default: every name: states, algebraic variables, the other
+            outputs, derivatives and parameters).
+        parameters : bool
+            Also write every parameter when `names` is given (default True).
+
+        Returns
+        -------
+        Path
+            The file written. :meth:`load` reads it back.
+        """
+        from acausal.solvers import result_io
+
+        return result_io.write(self._data(names, parameters), path)
+
+    def _data(self, names: Iterable[str] | None, parameters: bool) -> result_io.ResultData:
+        from acausal.solvers import result_io
+
+        if names is None:
+            self._evaluate_all()
+            chosen = self.names
+        else:
+            chosen = [names] if isinstance(names, str) else list(names)
+            if parameters:
+                chosen += [n for n in self.params if n not in chosen]
+        values = {n: self._evaluate(n) for n in chosen}  # unknown names fail here
+        params = self.params
+        constant = {n: float(values[n][0]) for n in chosen if n in params and len(values[n])
+                    and np.all(values[n] == values[n][0])}
+        units = self.units
+        return result_io.ResultData(
+            time=np.asarray(self.time, float),
+            columns={n: v for n, v in values.items() if n not in constant},
+            parameters=constant, units={n: units[n] for n in chosen if n in units})
+
+    @staticmethod
+    def load(path: str | Path) -> SavedResult:
+        """Read a result file (``.mat``, also one of OpenModelica or Dymola, ``.csv``,
+        ``.parquet``, ``.h5``) as a :class:`SavedResult`, which reads like a result:
+        ``r["name"]``, ``names``, ``time``, ``final``, ``params``, ``to_pandas``, ``plot``.
+
+        A ``.csv`` (or parquet/HDF5) table keeps names and values only: its parameters are
+        plain constant columns (``params`` is empty) and its units are not known.
+
+        Raises
+        ------
+        FileFormatError
+            The file is not in the layout its suffix says.
+        MissingDependencyError
+            Parquet/HDF5 without pandas and pyarrow / PyTables.
+        """
+        from acausal.solvers import result_io
+
+        path = Path(path)
+        return SavedResult(result_io.read(path), name=path.stem)
+
+    def _repr_html_(self) -> str:
+        """Notebook display: model, time span, size, status, solver statistics and the
+        final values of the states, as a compact table (names escaped)."""
+        t = self.time
+        span = f"{t[0]:g} .. {t[-1]:g} s" if len(t) else "empty"
+        rows = [("time", span), ("points", str(len(t))), ("names", str(len(self.names))),
+                ("status", self.status)]
+        if getattr(self, "message", ""):
+            rows.append(("message", self.message))
+        if self.events:
+            rows.append(("events", str(len(self.events))))
+        rows += [(str(k), _short(v)) for k, v in self.stats.items()]
+        states = self.states
+        head = f"{type(self).__name__} of {self.model_name or '?'}"
+        out = [f"<div><strong>{html.escape(head)}</strong>", _html_table(rows)]
+        if states and len(t):
+            shown = states[:20]
+            units = self.units
+            out.append(_html_table(
+                [(n, f"{self.final(n):.6g}" + (f" {units[n]}" if n in units else ""))
+                 for n in shown], header=("state", f"at t = {t[-1]:g}")))
+            if len(states) > len(shown):
+                out.append(f"<p>... {len(states) - len(shown)} more states</p>")
+        out.append("</div>")
+        return "\n".join(out)
+
+
+class Result(ResultBase):
     """Trajectories of one simulation.
 
     Parameters
@@ -162,12 +414,19 @@ class Result:
         return self.problem.parameter_dict(self._p)
 
     @property
+    def units(self) -> dict[str, str]:
+        """Declared unit by name (``problem.units``: ``"der(x)"`` has x's unit over s)."""
+        return dict(getattr(self.problem, "units", None) or {})
+
+    @property
+    def model_name(self) -> str:
+        """Name of the simulated problem."""
+        return self.problem.name
+
+    @property
     def p(self) -> np.ndarray:
         """Parameter vector used (a copy)."""
         return self._p.copy()
-
-    def __len__(self) -> int:
-        return len(self.time)
 
     def __contains__(self, name: object) -> bool:
         return name in self.problem.outputs
@@ -227,35 +486,6 @@ class Result:
         self._values[name] = val
         return val
 
-    def __getitem__(self, name: str) -> np.ndarray:
-        """Trajectory of `name` at the output times (a copy).
-
-        Raises
-        ------
-        UnknownNameError
-            `name` is not a variable of the model; the message suggests close names.
-        """
-        return self._evaluate(name).copy()
-
-    def final(self, name: str) -> float:
-        """Value of `name` at the last output time."""
-        val = self._evaluate(name)
-        if not len(val):
-            raise ValueError(f"the result of {self.problem.name} has no time points")
-        return float(val[-1])
-
-    def to_pandas(self, names: Sequence[str] | str | None = None) -> pd.DataFrame:
-        """A DataFrame indexed by time with one column per name (default: all names)."""
-        pd = optional_import("pandas", "data", "Result.to_pandas()")
-
-        if isinstance(names, str):
-            names = [names]
-        if names is None:
-            names = self.names
-            self._evaluate_all()
-        data = {n: self._evaluate(n) for n in names}
-        return pd.DataFrame(data, index=pd.Index(self.time, name="time"))
-
     def _evaluate_all(self) -> None:
         """Evaluate every output in one vectorized call (faster than one by one)."""
         n = len(self.time)
@@ -269,36 +499,114 @@ class Result:
         for k, nm in enumerate(self.problem.outputs):
             self._values.setdefault(nm, vals[k].copy())
 
-    def plot(self, names: Iterable[str] | str | None = None, ax: Any = None,
-             **kwargs: Any) -> Any:
-        """Plot trajectories against time with matplotlib.
 
-        Parameters
-        ----------
-        names : str or list of str, optional
-            Variables to plot (default: the states).
-        ax : matplotlib.axes.Axes, optional
-            Axes to draw into; a new figure is made when omitted.
-        **kwargs
-            Passed to ``Axes.plot``.
+class SavedResult(ResultBase):
+    """A result read back from a file (:meth:`ResultBase.load`): plain columns, read with
+    the same API as a :class:`Result` (``r["name"]``, ``names``, ``time``, ``final``,
+    ``params``, ``units``, ``to_pandas``, ``plot``, ``save``).
 
-        Returns
-        -------
-        matplotlib.axes.Axes
-        """
-        plt = optional_import("matplotlib.pyplot", "plot", "Result.plot()")
+    Parameters are readable by name like the trajectories (constant columns). The states
+    are not recorded in a file; :attr:`states` (what :meth:`plot` draws by default) are
+    the names ``x`` whose ``der(x)`` is in the file.
 
-        if names is None:
-            names = self.states
-        elif isinstance(names, str):
-            names = [names]
-        names = list(names)
-        values = {n: self._evaluate(n) for n in names}  # unknown names fail before drawing
-        if ax is None:
-            _, ax = plt.subplots()
-        for n in names:
-            ax.plot(self.time, values[n], label=n, **kwargs)
-        ax.set_xlabel("time")
-        if names:
-            ax.legend()
-        return ax
+    Parameters
+    ----------
+    data : acausal.solvers.result_io.ResultData
+        What the file holds.
+    name : str
+        Where it came from (the file's stem), for messages.
+    """
+
+    def __init__(self, data: result_io.ResultData, name: str = "") -> None:
+        self.time = np.asarray(data.time, float)
+        n = len(self.time)
+        self._columns: dict[str, np.ndarray] = {k: np.asarray(v, float)
+                                                for k, v in data.columns.items()}
+        for k, v in data.parameters.items():
+            self._columns.setdefault(k, np.full(n, float(v)))
+        self._params = {k: float(v) for k, v in data.parameters.items()}
+        self._units = dict(data.units)
+        self._name = name
+        self.stats: dict[str, Any] = {}
+        self.status = "loaded"
+        self.message = ""
+        self.events: list[EventRecord] = []
+
+    @property
+    def names(self) -> list[str]:
+        """Every name in the file (time excluded)."""
+        return list(self._columns)
+
+    @property
+    def states(self) -> list[str]:
+        """The names ``x`` whose derivative ``der(x)`` is in the file."""
+        return [n for n in self._columns if f"der({n})" in self._columns]
+
+    @property
+    def params(self) -> dict[str, float]:
+        """The parameters the file records as such (``data_1`` of a ``.mat``)."""
+        return dict(self._params)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """The units the file records (the descriptions of a ``.mat``)."""
+        return dict(self._units)
+
+    @property
+    def model_name(self) -> str:
+        """The file's stem."""
+        return self._name
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._columns
+
+    def __repr__(self) -> str:
+        t = (f"t = {self.time[0]:g} .. {self.time[-1]:g}" if len(self.time) else "empty")
+        return (f"<SavedResult {self._name!r} {t}, {len(self.time)} points, "
+                f"{len(self._columns)} names, {len(self._params)} parameters>")
+
+    def _evaluate(self, name: str) -> np.ndarray:
+        val = self._columns.get(name)
+        if val is None:
+            raise UnknownNameError(f"no variable {name!r} in the saved result {self._name}",
+                                   path=self._name, name=name, candidates=list(self._columns),
+                                   ignore_case=True)
+        return val
+
+
+def _unit_groups(names: Sequence[str], units: Mapping[str, str]
+                 ) -> list[tuple[str, list[str]]]:
+    """``(y label, names)`` per axis of :meth:`ResultBase.plot`: one per unit in the order
+    of first appearance, then the names without a unit under :data:`NO_UNIT`."""
+    groups: dict[str, list[str]] = {}
+    for n in names:
+        groups.setdefault(units.get(n, ""), []).append(n)
+    out = [(u, g) for u, g in groups.items() if u]
+    if "" in groups:
+        out.append((NO_UNIT, groups[""]))
+    return out
+
+
+def _unit_label(names: Sequence[str], units: Mapping[str, str]) -> str:
+    """Y label of one axis holding all `names`: their unit when they share one."""
+    found = {units.get(n, "") for n in names}
+    return found.pop() if len(found) == 1 else ""
+
+
+def _short(value: Any) -> str:
+    """A statistics value for a table cell (floats to 6 significant digits)."""
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def _html_table(rows: Sequence[tuple[str, str]], header: tuple[str, str] | None = None
+                ) -> str:
+    """A two-column HTML table of ``(key, value)`` rows, both escaped."""
+    e = html.escape
+    out = ["<table>"]
+    if header:
+        out.append(f"<tr><th>{e(header[0])}</th><th>{e(header[1])}</th></tr>")
+    out += [f"<tr><td>{e(str(k))}</td><td>{e(str(v))}</td></tr>" for k, v in rows]
+    out.append("</table>")
+    return "".join(out)

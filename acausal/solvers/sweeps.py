@@ -51,10 +51,11 @@ from typing import Any
 
 import numpy as np
 
-from acausal.errors import optional_import
+from acausal.errors import OptionError, optional_import
 from acausal.problem import DAEProblem
 from acausal.solvers.result import Result
 from acausal.solvers.simulation import simulate
+from acausal.solvers.simulation.inputs import parse_inputs
 
 __all__ = ["sweep"]
 
@@ -62,6 +63,8 @@ _PROBLEMS: dict[str, DAEProblem] = {}
 _PAYLOADS: OrderedDict[str, tuple[Any, ...]] = OrderedDict()
 _LOCK = threading.Lock()
 _MAX_PAYLOADS = 8
+#: Key of a point's own input series (``sweep(inputs=[...])``) in the task sent to a worker.
+_CASE_INPUTS = "__acausal_inputs__"
 
 
 # ---------------------------------------------------------------------- worker side
@@ -96,6 +99,9 @@ def _evaluate(target: Any, metric: Callable[[Result], Any], metric_name: str,
               ) -> dict[str, Any]:
     """Simulate one point and apply the metric; every exception becomes an error record."""
     t0 = _time.perf_counter()
+    if _CASE_INPUTS in point:  # this point's own input series
+        point = dict(point)
+        kwargs = {**kwargs, "inputs": point.pop(_CASE_INPUTS)}
     try:
         if isinstance(target, DAEProblem):
             kw = dict(kwargs)
@@ -273,6 +279,29 @@ def _run_dask(client: Any, token: str, blob: bytes, points: list[dict[str, Any]]
     return False
 
 
+def _case_inputs(target: Any, points: list[dict[str, Any]], kwargs: dict[str, Any]
+                 ) -> list[dict[str, Any]]:
+    """The tasks of the points: a list of ``inputs`` (one per point) is taken out of
+    `kwargs` (in place) and put into each point under :data:`_CASE_INPUTS`. With a
+    problem, the inputs are checked here, before anything is shipped."""
+    inputs = kwargs.get("inputs")
+    per_case = isinstance(inputs, (list, tuple))
+    if per_case:
+        if len(inputs) != len(points):
+            raise OptionError(f"sweep: inputs= is a list of {len(inputs)} input sets, but "
+                              f"there are {len(points)} points (give one per point, or one "
+                              "dict for all)")
+        del kwargs["inputs"]
+    if isinstance(target, DAEProblem) and inputs is not None:
+        interpolation = kwargs.get("input_interpolation", "linear")
+        for i, inp in enumerate(inputs if per_case else [inputs]):
+            params = {**(kwargs.get("params") or {}), **points[i]} if per_case else None
+            parse_inputs(target, inp, interpolation, params)
+    if not per_case:
+        return points
+    return [{**pt, _CASE_INPUTS: inp} for pt, inp in zip(points, inputs)]
+
+
 def sweep(problem_or_callable: DAEProblem | Callable[..., Any],
           grid: Mapping[str, Sequence[Any]] | Sequence[Mapping[str, Any]],
           metric: Callable[[Result], float | Mapping[str, Any]], stop_time: float, *,
@@ -309,6 +338,9 @@ def sweep(problem_or_callable: DAEProblem | Callable[..., Any],
         Passed to :func:`~acausal.solvers.simulate` (default ``chunk_wall_time=None``:
         every point is one integrator call, so results do not depend on timing). A
         ``params`` dict sets parameters common to all points; the point overrides it.
+        ``inputs`` (input time series, see :func:`~acausal.solvers.simulate`) is either
+        one dict (or DataFrame) for every point, or a list with one per point, in point
+        order.
 
     Returns
     -------
@@ -325,6 +357,9 @@ def sweep(problem_or_callable: DAEProblem | Callable[..., Any],
         the structure the problem was compiled with (both checked before anything runs).
     TypeError
         Unknown keyword arguments (checked before anything runs).
+    OptionError
+        Invalid ``inputs`` (see :func:`~acausal.solvers.simulate`), or a list of them
+        whose length is not the number of points (checked before anything runs).
 
     Examples
     --------
@@ -348,13 +383,14 @@ def sweep(problem_or_callable: DAEProblem | Callable[..., Any],
     elif not callable(problem_or_callable):
         raise TypeError("sweep needs a DAEProblem or a callable returning one")
     kwargs = {"chunk_wall_time": None, **simulate_kwargs}
+    tasks = _case_inputs(problem_or_callable, points, kwargs)
     name = _metric_name(metric)
     records: list[dict[str, Any] | None] = [None] * len(points)
     interrupted = False
     bar = tqdm(total=len(points), desc="sweep", disable=not progress)
     try:
         if executor == "serial" or not points:
-            for i, pt in enumerate(points):
+            for i, pt in enumerate(tasks):
                 try:
                     records[i] = _evaluate(problem_or_callable, metric, name, stop_time, kwargs,
                                            pt)
@@ -374,11 +410,11 @@ def sweep(problem_or_callable: DAEProblem | Callable[..., Any],
             blob = cloudpickle.dumps((problem_or_callable, metric, name, float(stop_time),
                                       kwargs))
             if executor is None or executor == "processes":
-                interrupted = _run_pool(token, blob, points, n_workers, retries, records, bar)
+                interrupted = _run_pool(token, blob, tasks, n_workers, retries, records, bar)
             elif _is_dask_client(executor):
-                interrupted = _run_dask(executor, token, blob, points, retries, records, bar)
+                interrupted = _run_dask(executor, token, blob, tasks, retries, records, bar)
             elif isinstance(executor, Executor):
-                interrupted = _run_executor(executor, token, blob, points, records, bar)
+                interrupted = _run_executor(executor, token, blob, tasks, records, bar)
             else:
                 raise TypeError(f"unsupported executor {executor!r}: use None, 'serial', a "
                                 "dask.distributed.Client or a concurrent.futures.Executor")

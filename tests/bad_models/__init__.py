@@ -15,6 +15,8 @@ Modules, one per kind of fault:
 * :mod:`.events` - mistakes in hybrid models (when, reinit, pre, sample, if-equations).
 * :mod:`.frictions` - a new user's mistakes that used to fail late or misleadingly (issue
   15): two outputs connected, a class for an instance, Python ``if``/``math`` on symbols.
+* :mod:`.references` - networks with no reference potential (no ground), equations shown
+  as written (issue 15).
 
 Source lines are computed from the classes themselves (:func:`decl_line`, :func:`eq_line`,
 :func:`class_line`), so editing a module does not break the expectations.
@@ -131,12 +133,14 @@ def _collect() -> list[Case]:
         events,
         frictions,
         parameters,
+        references,
         runtime,
         structural,
     )
 
     cases: list[Case] = []
-    for mod in (structural, definition, parameters, runtime, api, events, frictions):
+    for mod in (structural, definition, parameters, runtime, api, events, frictions,
+                references):
         cases.extend(mod.CASES)
     return cases
 

@@ -178,6 +178,7 @@ class UsesConstrainedBody(Model):
 
 class OverconstrainedOscillator(Model):
     """x follows its ODE and is also prescribed as sin(t)."""
+    omega = ac.Constant(1.0, unit="rad/s")  # sin(omega*time): dimensionless
 
     x = Variable(start=0.0)
     y = Variable(start=1.0)
@@ -185,7 +186,7 @@ class OverconstrainedOscillator(Model):
     def equations(self):
         yield der(self.x) == self.y
         yield der(self.y) == -self.x
-        yield self.x == ac.sin(ac.time)
+        yield self.x == ac.sin(self.omega * ac.time)
 
 
 def _has_unconnected(name):
@@ -336,6 +337,6 @@ CASES = [
          check=_extra_named("sq(L)"), tags=frozenset({"index_not_reducible"})),
     Case("overconstrained_state", OverconstrainedOscillator, "compile", SSE,
          contains=("too many", "x == sin(time)",
-                   eq_line(OverconstrainedOscillator, "ac.sin(ac.time)")),
+                   eq_line(OverconstrainedOscillator, "ac.sin(self.omega * ac.time)")),
          tags=frozenset({"too_many_equations"})),
 ]

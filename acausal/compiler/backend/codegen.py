@@ -5,9 +5,14 @@ blocks (and the unknowns of blocks that stay implicit); every other variable is 
 assignment, inlined into the right-hand sides. All assignments are solved from their own
 equation in terms of the raw symbols and resolved in one forward substitution
 (``casadi.substitute_inplace``), which keeps shared subexpressions shared and the cost linear.
+The affine assignments are solved together (:func:`solve_assignments`: a few substitutions
+and one element-wise division for all of them, not one of each per equation), so the number
+of CasADi calls does not grow with the model.
 """
 
 from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
 
 import casadi as ca
 import numpy as np
@@ -18,29 +23,34 @@ from acausal.compiler.backend.events import (
     known_parameters,
     start_conditions,
 )
+from acausal.compiler.frontend.flat import FlatSystem, FlatVariable
+from acausal.compiler.gc_pause import gc_paused
 from acausal.compiler.structure.causal import CausalSystem
-from acausal.compiler.structure.graph import located_equation, start_value
+from acausal.compiler.structure.graph import SymbolicGraph, located_equation, start_value
+from acausal.compiler.symbolic.solve import LINEAR_CONSTANT, LINEAR_PARAMETER, LINEAR_VARIABLE
 from acausal.errors import ModelDefinitionError
 from acausal.problem import DAEProblem, StructureConditions
 
+_LINEAR = (LINEAR_CONSTANT, LINEAR_PARAMETER, LINEAR_VARIABLE)
 
+
+@gc_paused
 def generate_problem(cs: CausalSystem) -> DAEProblem:
-    """Build the :class:`~acausal.problem.DAEProblem` of a causal system."""
+    """Build the :class:`~acausal.problem.DAEProblem` of a causal system (with the cyclic
+    garbage collector paused, as in the structural passes: the tens of thousands of SX
+    objects made here hold no cycles, and rescanning them was a third of the time)."""
     g = cs.graph
     s = g.structure
     flat = cs.flat
     states = list(cs.states)
-    assigned_syms: list[ca.SX] = []
-    assigned_defs: list[ca.SX] = []
     z_idx: list[int] = []
     alg: list[ca.SX] = []
     residual_names: list[str] = []
     block_of_z: dict[str, str] = {}
+    assignments: list[tuple[int, int]] = []   # (equation, variable), in evaluation order
     for k, step in enumerate(cs.steps):
         if step.kind == "assign":
-            e, v = step.eqs[0], step.vars[0]
-            assigned_syms.append(g.symbols[v])
-            assigned_defs.append(g.solve_for(e, v))
+            assignments.append((step.eqs[0], step.vars[0]))
             continue
         torn = step.torn
         desc = (f"{'linear' if step.linear else 'nonlinear'} system #{k} of size {step.size} "
@@ -49,14 +59,13 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
         for v in torn.tearing_vars:
             z_idx.append(v)
             block_of_z[g.variables[v].name] = desc
-        for e, v in torn.inner:
-            assigned_syms.append(g.symbols[v])
-            assigned_defs.append(g.solve_for(e, v))
+        assignments.extend(torn.inner)
         for e in torn.residual_eqs:
             alg.append(g.residuals[e])
             o = g.origins[e]
-            label = f"'{o.label}' " if o.label else ""
-            residual_names.append(f"{label}{s.eq_names[e]} in {o.component or '<top>'}")
+            residual_names.append(o.describe())  # as written (FlatEquation.describe)
+    assigned_syms = [g.symbols[v] for _, v in assignments]
+    assigned_defs = solve_assignments(g, assignments)
 
     x = ca.vertcat(*[g.symbols[v] for v in states]) if states else ca.SX(0, 1)
     z = ca.vertcat(*[g.symbols[v] for v in z_idx]) if z_idx else ca.SX(0, 1)
@@ -162,12 +171,83 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
                        [np.inf] * (len(flat.inputs) + n_known), float),
         events=events,
         structure=_structure_conditions(cs, p, p_names, p_values),
-        initial_equation_names=[f"{r.origin.label or r.origin.lhs} in "
-                                f"{r.origin.component or '<top>'}"
-                                for r in cs.reduced.initial_equations],
+        initial_equation_names=[r.origin.describe() for r in cs.reduced.initial_equations],
+        units=_units(all_vars.values(), flat),
+        bounds={n: (-np.inf if v.min is None else v.min, np.inf if v.max is None else v.max)
+                for n, v in all_vars.items() if v.min is not None or v.max is not None},
     )
     start_conditions(problem)
     return problem
+
+
+def solve_assignments(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]
+                      ) -> list[ca.SX]:
+    """The explicit solution of every assignment ``(equation, variable)`` of the plan: the
+    same expressions as :meth:`SymbolicGraph.solve_for` one by one, built in a few
+    vectorised CasADi calls instead of one substitution and one division per equation.
+
+    An equation affine in its variable is solved as ``-r(v = 0) / coefficient``. Setting
+    ``v = 0`` in one equation must not touch the other assigned variables it contains, so
+    the equations are coloured: two share a colour only when neither contains the other's
+    variable (the sparsity of one Jacobian of all residuals with respect to all assigned
+    variables), and each colour is one substitution of its variables by zero in its
+    residuals, which is exactly the per-equation substitution for each of them. The
+    divisions are one element-wise operation. Nonlinear (inverted) assignments keep
+    :meth:`~SymbolicGraph.solve_for`.
+    """
+    out: list[ca.SX | None] = [None] * len(assignments)
+    linear: list[int] = []
+    for k, (e, v) in enumerate(assignments):
+        if g.kinds.get((e, v)) in _LINEAR:
+            linear.append(k)
+        else:
+            out[k] = g.solve_for(e, v)
+    if linear:
+        res = ca.vertcat(*[g.residuals[assignments[k][0]] for k in linear])
+        var = ca.vertcat(*[g.symbols[assignments[k][1]] for k in linear])
+        coef = ca.vertcat(*[g.coef[assignments[k]] for k in linear])
+        zeroed: list[ca.SX | None] = [None] * len(linear)
+        for rows in _colour_classes(ca.jacobian_sparsity(res, var)):
+            part = ca.substitute(res[rows], var[rows], ca.SX.zeros(len(rows)))
+            for i, expr in zip(rows, ca.vertsplit(part)):
+                zeroed[i] = expr
+        for k, expr in zip(linear, ca.vertsplit(-ca.vertcat(*zeroed) / coef)):
+            out[k] = expr
+    return out  # type: ignore[return-value]
+
+
+def _colour_classes(sp: ca.Sparsity) -> list[list[int]]:
+    """Rows of a square dependency pattern (row i depends on column j) in classes such that
+    no row of a class depends on the column of another row of the same class (greedy
+    colouring in row order; the diagonal is ignored)."""
+    n = sp.size1()
+    rows, cols = sp.get_triplet()
+    neighbours: list[list[int]] = [[] for _ in range(n)]
+    for i, j in zip(rows, cols):
+        if i != j:
+            neighbours[i].append(j)
+            neighbours[j].append(i)
+    colour = [-1] * n
+    classes: list[list[int]] = []
+    for i in range(n):
+        taken = {colour[j] for j in neighbours[i]}
+        c = 0
+        while c in taken:
+            c += 1
+        colour[i] = c
+        if c == len(classes):
+            classes.append([])
+        classes[c].append(i)
+    return classes
+
+
+def _units(variables: Iterable[FlatVariable], flat: FlatSystem) -> dict[str, str]:
+    """Declared unit by name: variables, derivatives (``"der(x)"``: unit of x over s), top-level
+    inputs and parameters."""
+    out = {v.name: v.unit for v in variables if v.unit}
+    out.update({u.name: u.unit for u in flat.inputs if u.unit})
+    out.update({q.name: q.unit for q in flat.parameters if q.unit})
+    return out
 
 
 def _structure_conditions(cs: CausalSystem, p: ca.SX, p_names: list[str],
@@ -176,11 +256,14 @@ def _structure_conditions(cs: CausalSystem, p: ca.SX, p_names: list[str],
     vector (None when there are none): those of the linear reduction, and the instants of
     each ``sample(start, interval)`` whose arguments are expressions of parameters."""
     conds = cs.linear.conditions if cs.linear is not None else []
-    name_of = {p[k].element_hash(): n for k, n in enumerate(p_names)}
+    flags = cs.events.flags if cs.events is not None else []
+    if not conds and not any(f.kind == "sample" for f in flags):
+        return None
+    p_split = ca.vertsplit(p) if p.numel() else []
+    name_of = {sym.element_hash(): n for sym, n in zip(p_split, p_names)}
     value_of = dict(zip(p_names, p_values.tolist()))
     kinds, lhs, rhs = [c.kind for c in conds], [c.lhs for c in conds], [c.rhs for c in conds]
     descriptions, parameters = [], []
-    flags = cs.events.flags if cs.events is not None else []
     samples = []
     for f in flags:
         if f.kind != "sample":

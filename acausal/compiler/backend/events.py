@@ -117,6 +117,22 @@ def event_data(ev: EventSystem, resolved: list[ca.SX], layout: _Layout, x: ca.SX
         time_instants=_column(instants))
 
 
+def condition_values(problem: DAEProblem, p: np.ndarray, t: float = 0.0) -> np.ndarray:
+    """The values (1 holds, 0 not; NaN where not finite) of the problem's frozen relations
+    at time `t`, the start values of the states and algebraic variables and the parameter
+    vector `p` (inputs included): the branches that hold there."""
+    ev = problem.events
+    n = ev.n_conditions if ev is not None else 0
+    if not n:
+        return np.zeros(0)
+    res = problem._events_packed(t, problem.x_start, problem.z_start, p,
+                                 np.zeros(len(ev.flag_names)))
+    with np.errstate(all="ignore"):
+        new = np.asarray(res[1], float).ravel()[-n:]
+    new[~np.isfinite(new)] = np.nan
+    return new
+
+
 def start_conditions(problem: DAEProblem) -> None:
     """Set the start values of the conditions to their relations at the start values of
     the problem (so that the initialization sees the branches that hold there)."""
@@ -124,10 +140,7 @@ def start_conditions(problem: DAEProblem) -> None:
     n = ev.n_conditions if ev is not None else 0
     if not n:
         return
-    res = problem._events_packed(0.0, problem.x_start, problem.z_start,
-                                 problem.p_values, np.zeros(len(ev.flag_names)))
-    with np.errstate(all="ignore"):
-        new = np.asarray(res[1], float).ravel()[-n:]
+    new = condition_values(problem, problem.p_values)
     ok = np.isfinite(new)
     ev.d_start[-n:][ok] = new[ok]
     problem.p_values[ev.d_offset + ev.n_d - n:ev.d_offset + ev.n_d][ok] = new[ok]

@@ -76,9 +76,14 @@ class Statistics:
     def check_component(self, path: str) -> None:
         """Raise :class:`~acausal.errors.UnknownNameError` (with close matches) unless ``path``
         is ``""`` or a component of the model; cheap, for callers that need only the check."""
-        if self._cs is None:
-            raise ValueError("statistics without their compiled system")
-        from acausal.errors import UnknownNameError
+        from acausal.errors import DetachedModelError, UnknownNameError
+
+        if self._cs is None:  # a CompiledModel loaded from a pickle: the figures only
+            raise DetachedModelError(
+                f"statistics.for_component({path!r}) needs the structural analysis, which a "
+                "compiled model loaded from a pickle (CompiledModel.load, a worker process) "
+                "does not keep: its statistics are the figures of the whole model only; "
+                "compile the model again with acausal.compile() for those of a component")
 
         comps = {v.component for v in self._cs.flat.variables} | \
             {p.component for p in self._cs.flat.parameters}
@@ -126,6 +131,19 @@ class Statistics:
         lines += [f"  State selection: {n}" for n in self.state_selection]
         lines += [f"  Warning: {w}" for w in self.warnings]
         return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        """Jupyter's rich display: the lines of ``str(self)`` as a two-column table (one
+        source for the wording), every cell escaped."""
+        import html
+
+        title, *lines = str(self).splitlines()
+        cells = []
+        for line in lines:
+            key, _, value = line.strip().partition(": ")
+            cells.append(f"<tr><td>{html.escape(key)}</td><td>{html.escape(value)}</td></tr>")
+        return (f"<table><caption>{html.escape(title.rstrip(':'))}</caption>"
+                + "".join(cells) + "</table>")
 
     def as_dict(self) -> dict:
         """Plain-dict form (for JSON/CSV output)."""

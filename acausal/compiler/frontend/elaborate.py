@@ -54,6 +54,7 @@ from acausal.lang.declarations import (
     Variable,
 )
 from acausal.lang.recording import Recorder, recording
+from acausal.units import convert_value
 
 _MISSING = object()
 
@@ -229,7 +230,7 @@ def _elaborate_members(inst: Component, rec: Recorder, mods: dict[str, Any]) -> 
             if name in local:
                 raise ParameterError(f"{inst._qual(name)} is a Constant and cannot be "
                                      "modified", path=inst._qual(name))
-            inst.__dict__[name] = d.value
+            inst.__dict__[name] = _make_constant(inst, rec, name, d)
         elif isinstance(d, Variable):
             _make_variable(inst, rec, name, d, local, used, nested)
         elif isinstance(d, (Component, ArrayDecl)):
@@ -243,6 +244,23 @@ def _elaborate_members(inst: Component, rec: Recorder, mods: dict[str, Any]) -> 
             f"modification {full!r}: {type(inst).__name__} {inst._path or '<top>'!r} has "
             f"no parameter, variable or component {key!r}", path=full, name=key,
             candidates=list(decls))
+
+
+def _make_constant(inst: Component, rec: Recorder, name: str, d: Constant) -> Any:
+    """The value of constant ``name``: the number itself, or for a scalar constant with a
+    unit a symbol (role "constant") that flattening replaces by the number after the unit
+    check."""
+    if not d.unit or isinstance(d.value, (bool, str)) or np.ndim(d.value) != 0:
+        return d.value
+    try:
+        value = float(d.value)
+    except (TypeError, ValueError):
+        return d.value
+    full = inst._qual(name)
+    sym = ca.SX.sym(full)
+    rec.register(full, sym, {"role": "constant", "component": inst._path, "decl": d,
+                             "value": value, "name": full, "source": d._source})
+    return sym
 
 
 def _resolve_binding(inst: Component, value: Any) -> Any:
@@ -436,6 +454,11 @@ def _assemble(syms: list[ca.SX], shape: tuple[int, ...]) -> ca.SX:
 def _check_param_value(full: str, value: Any, d: Parameter) -> np.ndarray:
     """The value of parameter ``full`` as a float array of its shape, checked against the
     declaration (a finite number, the right shape, within ``min``/``max``)."""
+    if isinstance(value, str) and d.shape == ():  # "2 bar": converted to the declared unit
+        try:
+            value = convert_value(value, d.unit, f"parameter {full}")
+        except ValueError as exc:
+            raise ParameterError(str(exc), path=full, value=value) from None
     if isinstance(value, bool) or isinstance(value, (str, bytes)) or value is None:
         raise ParameterError(f"parameter {full}: expected a number, got {value!r} "
                              f"({type(value).__name__})", path=full, value=value)

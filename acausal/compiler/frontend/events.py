@@ -155,7 +155,8 @@ def _classify(flat: FlatSystem) -> tuple[list[FlatCondition], list[tuple[FlatCon
     conds = list(flat.conditions)
     if not conds:
         return [], [], []
-    unknowns = _column([v.symbol for v in flat.variables])
+    # top-level inputs vary in time (simulate(inputs=...)): relations on them are crossings
+    unknowns = _column([v.symbol for v in flat.variables] + [u.symbol for u in flat.inputs])
     held = _column([v.symbol for v in flat.discrete] + list(flat.pre_symbols.values()) +
                    [f.symbol for f in flat.flags] + [c.symbol for c in conds])
     crossing = _column([c.lhs - c.rhs for c in conds])
@@ -321,8 +322,7 @@ def _check_flags_only_in_whens(flat: FlatSystem, ev: EventSystem) -> None:
             names = [f.name for f in ev.flags
                      if ca.depends_on(e.lhs - e.rhs, f.symbol)]
             raise ModelDefinitionError(
-                f"{', '.join(names)} in the equation {e.lhs} == {e.rhs} in "
-                f"{e.component or '<top>'} [{_short(e.source)}]: initial(), terminal() and "
+                f"{', '.join(names)} in the equation {e.written()}: initial(), terminal() and "
                 "sample() are event conditions; use them in a when condition (a continuous "
                 "equation cannot depend on them)")
 
@@ -374,7 +374,7 @@ def _build_step(flat: FlatSystem, ev: EventSystem, static: list[FlatCondition]) 
     defs: dict[str, tuple[ca.SX, str]] = {}
     for e in flat.discrete_equations:
         name = e.lhs.name() if e.lhs.is_symbolic() else ""
-        where = f"{e.lhs} == {e.rhs} in {e.component or '<top>'} [{_short(e.source)}]"
+        where = e.written()
         if name not in by_name:
             raise ModelDefinitionError(f"discrete equation {where}: the left-hand side must be "
                                        "a Discrete variable")

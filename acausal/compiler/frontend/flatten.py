@@ -27,6 +27,7 @@ from acausal.compiler.frontend.flat import (
     FlatVariable,
     _short,
 )
+from acausal.compiler.frontend.unit_check import check_units, substitute_constants
 from acausal.compiler.gc_pause import gc_paused
 from acausal.errors import BalanceError
 from acausal.lang.components import Component, Connector, Model
@@ -37,7 +38,7 @@ from acausal.lang.recording import Recorder
 
 @gc_paused
 def flatten(model: Component | type, overrides: Mapping[str, Any] | None = None, *,
-            check_balance: bool = True) -> FlatSystem:
+            check_balance: bool = True, units: str = "error") -> FlatSystem:
     """Flatten a model into a :class:`FlatSystem`.
 
     Parameters
@@ -49,6 +50,9 @@ def flatten(model: Component | type, overrides: Mapping[str, Any] | None = None,
     check_balance : bool
         Check every component below the top for local balance (Modelica's rule) and raise
         :class:`~acausal.errors.BalanceError` naming the class if one is unbalanced.
+    units : {"error", "warn", "off"}
+        The unit check (:func:`~acausal.compiler.frontend.unit_check.check_units`), run before the
+        constants with units are replaced by their values.
     """
     with fast_sx_operators():  # the equations are built here: elaboration and connections
         el = elaborate_model(model, overrides)
@@ -68,6 +72,11 @@ def flatten(model: Component | type, overrides: Mapping[str, Any] | None = None,
                       discrete_equations=[_flat_equation(e, "discrete")
                                           for e in el.discrete_equations],
                       asserts=list(el.asserts))
+    constants = [(i["symbol"], i["value"], i["decl"].unit, n, i.get("source", ""))
+                 for n, i in rec.by_name.items() if i["role"] == "constant"]
+    check_units(flat, units, constants)
+    if constants:
+        substitute_constants(flat, [c[0] for c in constants], [c[1] for c in constants])
     flat.balance = local_balance(top, el.per_component, conn.per_level_count)
     if check_balance:
         bad = [b for b in flat.balance if not b["balanced"] and b["component"] != ""
@@ -228,7 +237,7 @@ def _balance_error(bad: list[dict[str, Any]], flat: FlatSystem) -> BalanceError:
                e.kind == "equation"]
         if own:
             lines.append("    equations declared there:")
-            lines.extend(f"      {e.lhs} == {e.rhs}  [{_short(e.source)}]" for e in own[:12])
+            lines.extend(f"      {e.text(flat=True)}  [{_short(e.source)}]" for e in own[:12])
         vs = [v.name for v in flat.variables if v.component == b["component"]
               and v.kind not in ("derivative", "instream")]
         if vs:

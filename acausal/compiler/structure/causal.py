@@ -80,6 +80,7 @@ class CompileOptions:
     linear_reduce: bool = True
     state_check: bool = True
     dynamic_state_selection: str = "auto"
+    units: str = "error"
 
     def check(self) -> None:
         """Raise :class:`~acausal.errors.ParameterError` for an unknown solvability rule."""
@@ -89,6 +90,9 @@ class CompileOptions:
         if self.dynamic_state_selection not in ("auto", "off"):
             raise ParameterError(f"dynamic_state_selection={self.dynamic_state_selection!r}: "
                                  "expected 'auto' or 'off'", path="dynamic_state_selection")
+        if self.units not in ("error", "warn", "off"):
+            raise ParameterError(f"units={self.units!r}: expected 'error', 'warn' or 'off'",
+                                 path="units")
 
 
 @dataclass

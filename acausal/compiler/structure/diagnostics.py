@@ -24,7 +24,7 @@ from acausal.compiler.structure.matching import (
     dulmage_mendelsohn,
     maximum_matching,
 )
-from acausal.errors import Located, StructurallySingularError
+from acausal.errors import Located, NoReferenceError, StructurallySingularError
 
 __all__ = ["SingularContext", "require_regular", "check_pantelides_regular", "format_located",
            "join_names", "named_equations", "named_variables", "by_name_context",
@@ -88,6 +88,11 @@ class SingularContext:
         Connectors whose flow was set to zero; named when something is under-determined.
     notes : callable, optional
         ``notes() -> list[str]``: further lines at the end (e.g. unbalanced components).
+    cause : callable, optional
+        ``cause() -> (lines, networks)``: a cause found only once the check failed, put
+        before the headline. With ``networks`` (each a list of connector names: networks
+        of potentials with no reference) the error is a
+        :class:`~acausal.errors.NoReferenceError`.
     """
 
     locate_eq: Callable[[int], Located]
@@ -99,6 +104,7 @@ class SingularContext:
     underdetermined: bool = True
     unconnected: Sequence[str] = ()
     notes: Callable[[], list[str]] | None = None
+    cause: Callable[[], tuple[list[str], list[list[str]]]] | None = None
 
 
 def require_regular(
@@ -185,10 +191,13 @@ def _singular_error(dm: DMDecomposition, n_eq: int, n_unk: int, square: bool,
                          ", ".join(ctx.unconnected[:12]))
     if ctx.notes is not None:
         lines.extend(ctx.notes())
-    return StructurallySingularError("\n".join(lines), system=ctx.system, n_equations=n_eq,
-                                     n_unknowns=n_unk, extra_equations=extra,
-                                     underdetermined_variables=under,
-                                     unconnected=list(ctx.unconnected))
+    cause, networks = ctx.cause() if ctx.cause is not None else ([], [])
+    common: dict[str, Any] = dict(system=ctx.system, n_equations=n_eq, n_unknowns=n_unk,
+                                  extra_equations=extra, underdetermined_variables=under,
+                                  unconnected=list(ctx.unconnected))
+    if networks:
+        return NoReferenceError("\n".join(cause + lines), networks=networks, **common)
+    return StructurallySingularError("\n".join(cause + lines), **common)
 
 
 def check_pantelides_regular(

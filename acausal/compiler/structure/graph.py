@@ -28,6 +28,7 @@ from acausal.compiler.frontend.alias import AliasResult
 from acausal.compiler.frontend.flat import FlatEquation, FlatSystem, FlatVariable, _short
 from acausal.compiler.structure.bipartite import UNMATCHED, Structure
 from acausal.compiler.structure.diagnostics import SingularContext, check_pantelides_regular
+from acausal.compiler.structure.references import floating_message, floating_networks
 from acausal.compiler.symbolic.linear import LinearInfo, analyse, depends, take
 from acausal.compiler.symbolic.solve import (
     INVERTIBLE,
@@ -40,7 +41,12 @@ from acausal.compiler.symbolic.solve import (
     may_vanish,
     solve_linear,
 )
-from acausal.errors import Located, ModelDefinitionError, StructurallySingularError
+from acausal.errors import (
+    Located,
+    ModelDefinitionError,
+    NoReferenceError,
+    StructurallySingularError,
+)
 
 
 @dataclass
@@ -450,19 +456,16 @@ def _eq_name(o: FlatEquation) -> str:
 
 
 def located_origin(o: FlatEquation, text: str = "") -> Located:
-    """An equation as the user wrote it (or ``text``), with its component and source line:
-    the one place equation locations are made."""
-    return Located(text or f"{o.lhs} == {o.rhs}", o.component, _short(o.source))
+    """An equation as the user wrote it (:meth:`FlatEquation.text`, or ``text``), with its
+    component and source line: the one place equation locations are made."""
+    return Located(text or o.text(flat=True), o.component, _short(o.source))
 
 
 def located_equation(g: SymbolicGraph, e: int) -> Located:
-    """Graph equation ``e`` located (a differentiated one shown as ``der(...)``)."""
+    """Graph equation ``e`` located as written (a differentiated one shown as
+    ``der(...)``)."""
     o = g.origins[e]
-    text = g.structure.eq_names[e] if e < len(g.structure.eq_names) else ""
-    loc = located_origin(o, text)
-    if o.kind == "differentiated" and not loc.name.startswith("der("):
-        loc = Located(f"der({loc.name})", loc.component, loc.source)
-    return loc
+    return located_origin(o)
 
 
 def located_variable(g: SymbolicGraph, v: int) -> Located:
@@ -484,11 +487,28 @@ def with_origins(exc: StructurallySingularError, g: SymbolicGraph
         located.append(located_equation(g, i) if i is not None and i < len(g.origins)
                        else loc)
     where = "; ".join(f"{loc}" for loc in located[:6])
-    msg = str(exc) + (f"\nEquations involved: {where}" if where else "")
+    msg = _as_written(str(exc), g) + (f"\nEquations involved: {where}" if where else "")
+    extra: dict[str, Any] = ({"networks": exc.networks} if isinstance(exc, NoReferenceError)
+                             else {})
     return type(exc)(msg, system=exc.system, n_equations=exc.n_equations,
                      n_unknowns=exc.n_unknowns, extra_equations=located,
                      underdetermined_variables=exc.underdetermined_variables,
-                     unconnected=exc.unconnected)
+                     unconnected=exc.unconnected, **extra)
+
+
+def _as_written(msg: str, g: SymbolicGraph) -> str:
+    """``msg`` (of an index-level pass, which names equations by their CasADi print) with
+    every equation named as written (:meth:`FlatEquation.text`), longest names first so
+    that a name inside another is not replaced in it."""
+    names = g.structure.eq_names[:len(g.origins)]
+    hits = sorted((i for i, n in enumerate(names) if n and n in msg),
+                  key=lambda i: -len(names[i]))
+    done: set[str] = set()
+    for i in hits:
+        if names[i] not in done:
+            done.add(names[i])
+            msg = msg.replace(names[i], g.origins[i].text(flat=True))
+    return msg
 
 
 def singular_context(g: SymbolicGraph, flat: FlatSystem | None = None, **wording: Any
@@ -507,10 +527,19 @@ def singular_context(g: SymbolicGraph, flat: FlatSystem | None = None, **wording
                 f"{b['n_unknowns']} unknowns by Modelica's local balance rule."
                 for b in bad[:3]]
 
+    def no_reference() -> tuple[list[str], list[list[str]]]:
+        try:
+            networks = floating_networks(flat)
+        except Exception:  # noqa: BLE001 - a hint only: never hide the structural error
+            return [], []
+        return ([floating_message(networks)] if networks else [],
+                [net.members() for net in networks])
+
     return SingularContext(lambda e: located_equation(g, e), lambda v: located_variable(g, v),
                            behind=behind,
                            unconnected=list(flat.unconnected) if flat is not None else (),
-                           notes=unbalanced if flat is not None else None, **wording)
+                           notes=unbalanced if flat is not None else None,
+                           cause=no_reference if flat is not None else None, **wording)
 
 
 def check_structure(g: SymbolicGraph, flat: FlatSystem, system: str = "model") -> None:

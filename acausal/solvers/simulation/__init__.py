@@ -91,6 +91,9 @@ One module per job, each importing only the ones listed before it:
     IDA and CVODE in C for those segments (``native_segments.c``, built once per machine);
 :mod:`~acausal.solvers.simulation.events`
     the event iteration and the driver of hybrid runs;
+:mod:`~acausal.solvers.simulation.inputs`
+    top-level inputs given as time series: the derived problem, the segments between the
+    data times (``docs/inputs.md``);
 :mod:`~acausal.solvers.simulation.driver`
     :func:`simulate` itself and :data:`SOLVERS`.
 

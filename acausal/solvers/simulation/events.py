@@ -25,6 +25,18 @@ run after its event iteration (``result.status == "terminated"``, the message in
 ``"error"`` raises SolverError with the assertion's message and the time, ``"warning"``
 issues one Python warning per assertion.
 
+Input time series (``simulate(inputs=...)``, :mod:`~acausal.solvers.simulation.inputs`):
+the run is one of the derived problem, whose inputs are polynomials of time with
+coefficients in ``p``. Each data time inside the run is a segment end reached exactly, as a
+time event, where the coefficients switch to the next piece and the algebraic variables
+are re-solved with the new input values. The event iteration then runs with no flag set;
+if it changes nothing (its first step is a fixed point: no relation, discrete variable or
+``reinit`` depends on the jump), the data time is a plain restart, with no event record
+and one row if it is an output time; if it does (an input step across a relay's
+threshold), it is a time event named after the inputs, with the left limit (the previous
+piece) and the right limit rows. A data time that coincides with a state or time event is
+handled in that event: the left limit with the previous piece, the iteration with the next.
+
 Chattering: when :data:`CHATTER_EVENTS` state events fall within
 ``CHATTER_WINDOW * (1 + |t|)`` seconds, the run stops with a SolverError that names the zero
 crossing that fired most often and the time (Zeno behaviour, or a switch without hysteresis).
@@ -42,6 +54,7 @@ import casadi as ca
 import numpy as np
 
 from acausal.errors import SolverError
+from acausal.solvers.problem_functions import get_functions
 from acausal.solvers.result import EventRecord, Result
 from acausal.solvers.simulation.diagnose import Failure, Guard
 from acausal.solvers.simulation.segments import Buffered, Rows
@@ -55,6 +68,7 @@ if TYPE_CHECKING:
     from acausal.solvers.initialization import InitializationInfo
     from acausal.solvers.problem_functions import ProblemFunctions
     from acausal.solvers.simulation.grid import Grid
+    from acausal.solvers.simulation.inputs import InputSchedule
     from acausal.solvers.simulation.interrupt import InterruptWatch
 
 __all__ = ["run_hybrid", "MAX_EVENT_ITERATIONS", "CHATTER_EVENTS", "CHATTER_WINDOW"]
@@ -240,21 +254,34 @@ def run_hybrid(problem: DAEProblem, fns: ProblemFunctions, solver: str, grid: Gr
                x0: np.ndarray, z0: np.ndarray, p: np.ndarray, rtol: float, atol: float,
                max_step: float | None, max_steps: int | None, max_wall_time: float | None,
                solver_options: Mapping[str, Any] | None, info: InitializationInfo | None,
-               t_start: float, t_init: float, watch: InterruptWatch) -> Result:
+               t_start: float, t_init: float, watch: InterruptWatch,
+               schedule: InputSchedule | None = None, progress: bool = False) -> Result:
     """Simulate a problem with events (``problem.events`` is not None) on `grid`.
 
     Arguments as in :func:`~acausal.solvers.simulate`, after the initialization (`p` holds
-    the discrete start values). Returns the Result with ``events``; raises SolverError
-    (with ``partial_result``) on failure.
+    the discrete start values). With input series, `schedule` holds them: `fns` are then
+    the functions of ``schedule.problem`` (the derived problem, `x0`, `z0` its initial
+    point), `p` the original parameter vector, and the Result is one of `problem` with the
+    inputs' values in its parameter rows. `progress`: a tqdm bar over simulated time,
+    advanced at every segment end and every chunk of output points. Returns the Result with
+    ``events``; raises SolverError (with ``partial_result``) on failure.
     """
+    original = problem
+    data = np.zeros(0)  # input data times inside the run, and the next one's index
+    j_data = n_restarts = 0
+    if schedule is not None:
+        problem, p = schedule.problem, schedule.start_p(p)
+        data = schedule.data_times
     hy = _Events(problem, fns)
     ev, D = problem.events, hy.D
+    C = slice(len(original.p_values), len(p))  # the input coefficients (empty without)
     t0, t_stop = float(grid.t[0]), float(grid.t[-1])
     # Blocks of rows (one per event point or segment), concatenated at the end.
     rows_t: list[np.ndarray] = []
     rows_x: list[np.ndarray] = []
     rows_z: list[np.ndarray] = []
     rows_d: list[np.ndarray] = []
+    rows_c: list[np.ndarray] = []  # input coefficients of each block
     rows_k: list[int] = []  # dynamic state selection: the alternative active in each block
     records: list[EventRecord] = []
     sets = StateSetRun(problem, fns) if problem.state_sets is not None else None
@@ -264,6 +291,7 @@ def run_hybrid(problem: DAEProblem, fns: ProblemFunctions, solver: str, grid: Gr
         rows_x.append(np.asarray(x, float).reshape(1, -1))
         rows_z.append(np.asarray(z, float).reshape(1, -1))
         rows_d.append(p[D].reshape(1, -1).copy())
+        rows_c.append(p[C].reshape(1, -1).copy())
         rows_k.append(sets.active if sets is not None else 0)
 
     def block(rows: Rows, p: np.ndarray) -> None:
@@ -272,6 +300,7 @@ def run_hybrid(problem: DAEProblem, fns: ProblemFunctions, solver: str, grid: Gr
             rows_x.append(rows.x)
             rows_z.append(rows.z)
             rows_d.append(np.repeat(p[D].reshape(1, -1), len(rows), axis=0))
+            rows_c.append(np.repeat(p[C].reshape(1, -1), len(rows), axis=0))
             rows_k.append(sets.active if sets is not None else 0)
 
     def new_backend(fns: ProblemFunctions) -> Any:
@@ -300,8 +329,17 @@ def run_hybrid(problem: DAEProblem, fns: ProblemFunctions, solver: str, grid: Gr
             sets.record(k, j, t, records)
         return x, z, p
 
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=t_stop - t0, desc=f"simulate {original.name}", unit="s",
+                   unit_scale=True)
+
     def guard() -> None:
         watch.check()
+        if bar is not None and rows_t:
+            bar.update(float(rows_t[-1][-1]) - t0 - bar.n)
         if max_wall_time is not None and _time.perf_counter() - t_start > max_wall_time:
             raise Guard(f"max_wall_time = {max_wall_time:g} s exceeded",
                         float(rows_t[-1][-1]))
@@ -329,7 +367,8 @@ def run_hybrid(problem: DAEProblem, fns: ProblemFunctions, solver: str, grid: Gr
             while t < t_stop:
                 guard()
                 t_next, sflags, tnames = hy.next_time_event(t, t0)
-                t_end = min(t_next, t_stop)
+                t_data = float(data[j_data]) if j_data < len(data) else np.inf
+                t_end = min(t_next, t_data, t_stop)
                 outs = grid.t[np.searchsorted(grid.t, t, "right"):
                               np.searchsorted(grid.t, t_end, "left")]
                 seg = backend.advance(t_end, outs)
@@ -338,20 +377,47 @@ def run_hybrid(problem: DAEProblem, fns: ProblemFunctions, solver: str, grid: Gr
                     for tr, xr, zr in zip(seg.rows.t, seg.rows.x, seg.rows.z):
                         hy.check_asserts(float(tr), xr, zr, p)
                 t, x, z = seg.t, seg.x, seg.z
+                eps = 8 * np.spacing(abs(t) + 1.0)
+                at_data = j_data < len(data) and t >= data[j_data] - eps
+                pending = None  # the data point's iteration, already run
+                if at_data:  # the next piece of the inputs from here on
+                    while j_data + 1 < len(data) and t >= data[j_data + 1] - eps:
+                        j_data += 1  # (only past a state event's few ulps)
+                    p_in, z_in = _next_piece(schedule, fns, j_data, t, x, z, p)
+                    j_data += 1
+                    n_restarts += 1
                 if seg.fired:
                     kind = "state"
                     name = "; ".join(ev.zero_names[k] for k in seg.fired)
                     flags = np.zeros(hy.nf)
                     n_state += 1
-                elif t_end == t_next:
+                elif t_end == t_next or (at_data and t_next <= t + eps):
                     kind, name = "time", "; ".join(tnames)
                     flags = hy.flags(sflags)
+                    n_time += 1
+                elif at_data:
+                    pending = hy.iterate(t, x, z_in, p_in, np.zeros(hy.nf))
+                    if not pending[3] and pending[4] is None:
+                        # a restart: nothing discrete depends on this data point
+                        p, z = p_in, z_in
+                        if t in grid.t:  # an output time: its row, from the right
+                            row(t, x, z, p)
+                        hy.check_asserts(t, x, z, p)
+                        backend.restart(t, x, z, p)
+                        continue
+                    kind = "time"
+                    name = f"input data ({', '.join(schedule.names_at(float(t)))})"
                     n_time += 1
                 else:
                     break
                 row(t, x, z, p)  # left limit
                 hy.check_asserts(t, x, z, p)
-                x, z, p, changes, term = hy.iterate(t, x, z, p, flags)
+                if pending is not None:
+                    x, z, p, changes, term = pending
+                else:
+                    if at_data:
+                        p, z = p_in, z_in
+                    x, z, p, changes, term = hy.iterate(t, x, z, p, flags)
                 records.append(EventRecord(t, kind, name, changes))
                 x, z, p = switch_state_set(t, x, z, p)
                 row(t, x, z, p)  # right limit
@@ -380,6 +446,11 @@ def run_hybrid(problem: DAEProblem, fns: ProblemFunctions, solver: str, grid: Gr
         status, message, failure = "failed", str(exc), exc
     except Guard as exc:
         status, message, failure = "failed", str(exc), Failure(exc.t, str(exc))
+    finally:
+        if bar is not None:
+            if rows_t:
+                bar.update(float(rows_t[-1][-1]) - t0 - bar.n)
+            bar.close()
     t_end_wall = _time.perf_counter()
     T = np.concatenate(rows_t) if rows_t else np.zeros(0)
     n = len(T)
@@ -395,8 +466,15 @@ def run_hybrid(problem: DAEProblem, fns: ProblemFunctions, solver: str, grid: Gr
              "integration_time": t_end_wall - t_init, "integrators_built": 0,
              "status": status, "state_events": n_state, "time_events": n_time,
              "events": len(records)}
+    if n and rows_c and C.stop > C.start:
+        P[:, C] = np.vstack(rows_c).reshape(n, C.stop - C.start)
     base = p.copy()
     base[D] = ev.d_start
+    if schedule is not None:  # the Result is one of the original problem
+        stats["input_restarts"] = n_restarts
+        schedule.last_p = p.copy()
+        problem, fns = original, get_functions(original)
+        P, base = schedule.original_rows(T, P), base[:C.start]
     if sets is not None:  # rows in the layouts of several alternatives
         stats["state_set_switches"] = sets.switches
         result = sets.result(T, rows_x, rows_z, rows_k, P, base, stats=stats,
@@ -416,6 +494,25 @@ def run_hybrid(problem: DAEProblem, fns: ProblemFunctions, solver: str, grid: Gr
             f"{T[-1] if n else t0:.6g} is in err.partial_result.", time=t_fail,
             solver=solver, solver_message=message, partial_result=result)
     return result
+
+
+def _next_piece(schedule: InputSchedule, fns: ProblemFunctions, j: int, t: float,
+                x: np.ndarray, z: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The parameter vector of the input piece that starts at the data time
+    ``schedule.data_times[j]`` (reached at `t`; the discrete entries of `p` kept) and the
+    algebraic variables consistent with it at ``(t, x)``, re-solved from `z`."""
+    e = schedule.edges
+    n_p = len(schedule.original.p_values)
+    p_new = schedule.segment_p(p[:n_p], float(e[j + 1]), float(e[j + 2]))
+    if not fns.nz:
+        return p_new, z
+    with np.errstate(all="ignore"):
+        z_new = np.asarray(fns.z_solver(z, float(t), x, p_new)).ravel()
+    if not np.all(np.isfinite(z_new)):
+        names = ", ".join(schedule.names_at(float(e[j + 1]))) or "an input"
+        raise Failure(float(t), "no consistent algebraic variables after the data point of "
+                      f"{names} at t = {float(e[j + 1]):g}", torn=True)
+    return p_new, z_new
 
 
 def _check_chattering(problem: DAEProblem, recent: deque[tuple[float, list[int]]],

@@ -1,0 +1,212 @@
+"""Time the whole ``acausal.compile()`` of an RC ladder of N stages, broken down by stage.
+
+Targets (issue 16): the whole compile (flatten -> ready-to-simulate problem) of N = 1,000
+stages (about 12k flat equations) under 1 s, of N = 10,000 under 10 s, growth per tenfold N
+at most 11x. The ladder is the one of :mod:`benchmarks.structural_scaling`.
+
+Stages printed (seconds; one line on the wall clock, one in CPU time of the process):
+
+- ``flatten`` (of which ``units``: the unit check run inside flattening),
+- the structural passes (``events`` ... ``tearing``, as in ``compiled.causal.timings``),
+- ``codegen``: the expressions of the problem (assignments substituted, outputs),
+  without ``problem``: the :class:`~acausal.problem.DAEProblem` set-up (``__post_init__``:
+  checks and the packed CasADi function),
+- ``statistics`` (the translation-log figures computed by ``compile``),
+- ``total``: wall and CPU time of the ``acausal.compile`` call.
+
+The stages are taken from ``causal.timings`` where the pipeline records them; the unit check,
+the problem set-up and the statistics are timed by wrapping their functions for the run,
+so that the same script measures an older checkout (``PYTHONPATH=/path/to/checkout``).
+Each size is compiled ``--repeat`` times (default 4, 2 from N = 10,000), the stage clock
+alternating between wall and CPU, and the minimum of each figure kept: the machine may be
+shared, and the minimum is the least disturbed run. The growth ratio is
+the total over that of the previous N (10 means linear for a tenfold N).
+
+pymoca (Modelica -> CasADi) is compiled at N = 100 and 300 in the same run when it is
+importable (it is not a dependency; ``pip install pymoca`` in the benchmark's environment);
+otherwise the comparison is skipped. Run:
+``python benchmarks/compile_scaling.py [N ...] [--repeat R] [--no-pymoca]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import gc
+import os
+import sys
+import time
+import types
+from collections.abc import Callable, Iterator
+from typing import Any
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from structural_scaling import ladder  # noqa: E402
+
+import acausal as ac  # noqa: E402
+
+STRUCTURAL = ("events", "alias", "graph", "linear_reduce", "matching", "index_reduction",
+              "blt", "tearing", "state_sets")
+TARGETS = {1000: 1.0, 10000: 10.0}
+
+
+@contextlib.contextmanager
+def _wrapped(owner: Any, attr: str, sink: dict[str, float], key: str,
+             clock: Callable[[], float]) -> Iterator[None]:
+    """Replace ``owner.attr`` by a wrapper adding its time on ``clock`` to ``sink[key]``
+    (nothing when ``owner`` has no ``attr``: an older checkout)."""
+    if not hasattr(owner, attr):
+        yield
+        return
+    original = getattr(owner, attr)
+
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        t0 = clock()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            sink[key] = sink.get(key, 0.0) + clock() - t0
+
+    setattr(owner, attr, timed)
+    try:
+        yield
+    finally:
+        setattr(owner, attr, original)
+
+
+@contextlib.contextmanager
+def _clock(modules: list[Any], clock: Callable[[], float]) -> Iterator[None]:
+    """Make the stage timers of ``modules`` (their ``_time.perf_counter``) read ``clock``."""
+    saved = [m._time for m in modules]
+    for m in modules:
+        m._time = types.SimpleNamespace(perf_counter=clock)
+    try:
+        yield
+    finally:
+        for m, t in zip(modules, saved):
+            m._time = t
+
+
+def compile_once(n: int, clock: str = "wall") -> dict[str, float]:
+    """Compile the ladder of ``n`` stages once; the seconds of each stage on ``clock``
+    (``"wall"`` or ``"cpu"``) and the total on both."""
+    import acausal.compiled as compiled_mod
+    import acausal.compiler.frontend.flatten as flatten_mod
+    import acausal.compiler.pipeline as pipeline_mod
+    from acausal.problem import DAEProblem
+
+    tick = time.perf_counter if clock == "wall" else time.process_time
+    model = ladder(n)
+    extra: dict[str, float] = {}
+    gc.collect()
+    with contextlib.ExitStack() as stack:
+        stack.enter_context(_clock([pipeline_mod, compiled_mod], tick))
+        stack.enter_context(_wrapped(flatten_mod, "check_units", extra, "units", tick))
+        stack.enter_context(_wrapped(DAEProblem, "__post_init__", extra, "problem", tick))
+        stack.enter_context(_wrapped(compiled_mod, "compute", extra, "statistics", tick))
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        compiled = ac.compile(model)
+        wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    assert compiled.problem.n_x == n, compiled.problem.n_x
+    tm = dict(compiled.causal.timings)
+    out = {"flatten": tm.get("flatten", 0.0), "units": extra.get("units", 0.0)}
+    out["structural"] = sum(tm.get(k, 0.0) for k in STRUCTURAL)
+    for k in STRUCTURAL:
+        if k in tm:
+            out[k] = tm[k]
+    out["codegen"] = tm.get("codegen", 0.0) - extra.get("problem", 0.0)
+    out["problem"] = extra.get("problem", 0.0)
+    out["statistics"] = extra.get("statistics", 0.0)
+    out = {f"{k}_{clock}": v for k, v in out.items()}
+    out["total_wall"], out["total_cpu"] = wall, cpu
+    out["equations"] = float(len(compiled.flat.equations))
+    return out
+
+
+def run(n: int, repeat: int) -> dict[str, float]:
+    """The minimum of every figure of :func:`compile_once` over ``repeat`` compiles, which
+    alternate the stage clock (wall, CPU, wall, ...; at least one of each)."""
+    best: dict[str, float] = {}
+    for k in range(max(2, repeat)):
+        r = compile_once(n, "wall" if k % 2 == 0 else "cpu")
+        for key, v in r.items():
+            best[key] = min(best.get(key, v), v)
+    return best
+
+
+def pymoca_time(n: int) -> float | None:
+    """Wall seconds of pymoca's Modelica -> CasADi model of the same ladder, or None when
+    pymoca is not importable."""
+    try:
+        from pymoca import parser
+        from pymoca.backends.casadi import generator
+    except ImportError:
+        return None
+    src = _modelica_ladder(n)
+    t0 = time.perf_counter()
+    tree = parser.parse(src)
+    generator.generate(tree, "Ladder")
+    return time.perf_counter() - t0
+
+
+def _modelica_ladder(n: int) -> str:
+    """Modelica text of the RC ladder written flat (node voltages and branch currents, two
+    equations per stage; pymoca gets no component library). Not exercised where pymoca is
+    not installed."""
+    lines = ["model Ladder", "  parameter Real R = 1, C = 1, V = 1;",
+             f"  Real v[{n}](each start = 0, each fixed = true);", f"  Real i[{n}];",
+             "equation", "  i[1] = (V - v[1]) / R;"]
+    lines += [f"  i[{k}] = (v[{k - 1}] - v[{k}]) / R;" for k in range(2, n + 1)]
+    lines += [f"  C * der(v[{k}]) = i[{k}] - i[{k + 1}];" for k in range(1, n)]
+    lines += [f"  C * der(v[{n}]) = i[{n}];", "end Ladder;"]
+    return "\n".join(lines)
+
+
+def _fmt(row: dict[str, float], clock: str, keys: list[str]) -> str:
+    return "  ".join(f"{k}={row[f'{k}_{clock}']:.3f}" for k in keys if f"{k}_{clock}" in row)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Command line: sizes, repeats, pymoca switch; prints one line per N and the ratios."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("sizes", type=int, nargs="*", default=[100, 1000, 10000],
+                    help="ladder stages N (default: 100 1000 10000)")
+    ap.add_argument("--repeat", type=int, default=4,
+                    help="compiles per N, alternating the stage clock (at least 2, at most 2 "
+                         "for N >= 10000); minimum kept")
+    ap.add_argument("--no-pymoca", action="store_true", help="skip the pymoca comparison")
+    args = ap.parse_args(argv)
+    print(f"acausal from {os.path.dirname(ac.__file__)}", flush=True)
+    previous, prev_n = None, 1
+    results: dict[int, dict[str, float]] = {}
+    for n in args.sizes:
+        r = run(n, args.repeat if n < 10000 else min(args.repeat, 2))
+        results[n] = r
+        print(f"N={n:6d} eqs={int(r['equations']):7d}  total wall {r['total_wall']:.3f} s, "
+              f"CPU {r['total_cpu']:.3f} s", flush=True)
+        for clock in ("wall", "cpu"):
+            print(f"   {clock:4s} " + _fmt(r, clock, ["flatten", "units", "structural",
+                                                     "codegen", "problem", "statistics"]))
+        print("   cpu  passes: " + _fmt(r, "cpu", list(STRUCTURAL)), flush=True)
+        growth = (f"wall {r['total_wall'] / previous[0]:.1f}x, CPU "
+                  f"{r['total_cpu'] / previous[1]:.1f}x for {n // prev_n}x N (target <= 11x "
+                  "per 10x)" if previous else "-")
+        target = TARGETS.get(n)
+        verdict = (f"; target < {target:g} s wall: "
+                   f"{'met' if r['total_wall'] < target else 'NOT met'}" if target else "")
+        print(f"   growth {growth}{verdict}", flush=True)
+        previous, prev_n = (r["total_wall"], r["total_cpu"]), n
+    if not args.no_pymoca:
+        for n in (100, 300):
+            t = pymoca_time(n)
+            if t is None:
+                print("pymoca not importable: comparison skipped", flush=True)
+                break
+            ours = (results[n] if n in results else run(n, 2))["total_wall"]
+            print(f"pymoca N={n}: {t:.3f} s vs acausal {ours:.3f} s: {t / ours:.1f}x",
+                  flush=True)
+
+
+if __name__ == "__main__":
+    main()
