@@ -465,6 +465,18 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_fmu(args: argparse.Namespace) -> int:
+    from acausal.compiled import compile
+
+    model = load_model(args.model)
+    # compiled afresh: the export reads the flat system (top-level outputs, descriptions),
+    # which a model from the cache no longer carries
+    m = compile(model, parse_params(args.param, model))
+    path = m.export_fmu(args.output, kind=args.kind, fmi_version=args.fmi)
+    print(f"wrote {path}")
+    return 0
+
+
 def _cmd_catalogue(args: argparse.Namespace) -> int:
     from acausal.catalogue import write
 
@@ -533,6 +545,14 @@ def build_parser() -> argparse.ArgumentParser:
                          "cached; prints whether it was cached or how long it took)")
     _cache_options(si)
     si.set_defaults(func=_cmd_simulate)
+    fm = sub.add_parser("fmu", help="export a model as an FMI 2.0 FMU (docs/fmi.md)")
+    fm.add_argument("model", help="MODULE:CLASS or path/to/file.py:CLASS")
+    fm.add_argument("-o", "--output", required=True, help="the .fmu file to write")
+    fm.add_argument("--kind", choices=["me", "cs", "both"], default="me",
+                    help="Model Exchange, Co-Simulation or both (me)")
+    fm.add_argument("--fmi", default="2.0", help="FMI version (2.0)")
+    fm.add_argument("--param", action="append", metavar="PATH=VALUE", help=_PARAM_HELP)
+    fm.set_defaults(func=_cmd_fmu)
     # the catalogue's own default (acausal.catalogue.DEFAULT_PATH), written out here: importing
     # the catalogue imports the whole library, seconds that no other command should pay
     default_catalogue = _PACKAGE_DIR.parent / "docs" / "library.md"

@@ -1,12 +1,14 @@
 """The two-valve oscillation test case's limit cycle computed directly as a periodic orbit.
 
 A transient simulation of ``OscillationTestCase`` (``examples/oscillation_test_case.py``)
-to ``--transient`` seconds (default 40) ends on or near the stick-slip cycle; from its last
-point :func:`acausal.analysis.periodic_orbit` finds the periodic orbit by shooting (Newton
-on the start state and the period, the monodromy matrix from IDAS's forward sensitivities,
-the phase fixed by the hyperplane normal to the vector field at the start). The period
-guess and the reference are the period of a 60-s simulation measured from the upward zero
-crossings of valve1's mean-removed outlet pressure over its last 30 s.
+to ``--transient`` seconds (default 40), continued to the quietest point of the following
+period (the smallest rate of change of the states: pistons stuck, the pipes' pressure
+waves decayed), ends on or near the stick-slip cycle. From its last point
+:func:`acausal.analysis.periodic_orbit` finds the periodic orbit by shooting (Newton on the
+start state and the period, the phase fixed by the hyperplane normal to the vector field
+at the start). The period guess and the reference are the period of a 60-s simulation
+measured from the upward zero crossings of valve1's mean-removed outlet pressure over its
+last 30 s.
 
 Run::
 
@@ -51,6 +53,19 @@ def upward_crossing_period(t: np.ndarray, y: np.ndarray, since: float) -> tuple[
     return (float(np.mean(periods)) if periods else float("nan")), periods
 
 
+def quiet_start(model, ref, transient: float, period: float, sim_opts: dict):
+    """A simulation that ends at the quietest point of the period after `transient` in the
+    result `ref` (the smallest largest rate of change of the states in nominal units: the
+    pistons stuck, the pipes' pressure waves decayed). There the distance to the orbit is
+    not inflated by a phase error, as it is in the middle of a slip with its pressure
+    waves (a residual of 0.87 nominal units at 40 s against 0.07 in a quiet phase)."""
+    nominal = model.problem.x_nominal
+    sel = np.nonzero((ref.time >= transient) & (ref.time <= transient + period))[0]
+    rate = np.max(np.abs(np.diff(ref.x[sel[0]:sel[-1] + 2], axis=0)) / nominal, axis=1)
+    t_start = float(ref.time[sel[0] + int(np.argmin(rate[:len(sel)]))])
+    return model.simulate(t_start, **sim_opts)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cells", type=int, default=5, help="cells per pipe (5)")
@@ -62,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="relative step of the central differences (1e-3)")
     ap.add_argument("--tol", type=float, default=1e-4,
                     help="accepted residual in nominal units (1e-4)")
+    ap.add_argument("--method", default="shooting", help="shooting or multiple_shooting")
+    ap.add_argument("--segments", type=int, default=None, help="segments of multiple shooting")
     ap.add_argument("--out", default="out/oscillation_orbit")
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -76,11 +93,15 @@ def main(argv: list[str] | None = None) -> int:
     T_sim, periods = upward_crossing_period(ref.time, ref["valve1.port_b.p"], 30.0)
     print(f"60-s simulation ({time.perf_counter() - t0:.1f} s): period {T_sim:.4f} s from "
           f"{len(periods)} upward crossings after 30 s {[round(p, 3) for p in periods]}")
-    start = model.simulate(args.transient, **sim_opts)
+    start = quiet_start(model, ref, args.transient, T_sim, sim_opts)
+    t_start = float(start.time[-1])
+    print(f"start: the simulated state at {t_start:.2f} s (quietest point after "
+          f"{args.transient:g} s)")
 
     t0 = time.perf_counter()
     po = periodic_orbit(model, T_sim, start, rtol=args.rtol, atol=args.rtol, tol=args.tol,
-                        reuse_jacobian=True, jacobian=args.jacobian, fd_step=args.fd_step,
+                        method=args.method, n_segments=args.segments, reuse_jacobian=True,
+                        jacobian=args.jacobian, fd_step=args.fd_step,
                         progress=True)
     wall = time.perf_counter() - t0
     mu = po.floquet_multipliers

@@ -313,3 +313,16 @@ def test_problem_written_by_hand_exports(tmp_path):
     t = res["time"]
     assert np.allclose(res["C.v"], 3.0 * (1 - np.exp(-t)), rtol=1e-4, atol=1e-7)
     assert np.allclose(res["R.i"], 1.5 * np.exp(-t), rtol=1e-4, atol=1e-7)
+
+
+def test_cli_fmu_command_writes_a_valid_fmu_with_the_given_parameter(tmp_path):
+    """``acausal fmu MODULE:CLASS -o file --param ...``: the FMU validates and its default
+    parameter value is the one given (RC time constant 0.5 with r.R = 5)."""
+    from acausal.cli import main
+
+    out = tmp_path / "rc_cli.fmu"
+    assert main(["fmu", "acausal.library.demos:RC", "-o", str(out), "--param", "r.R=5"]) == 0
+    assert validate_fmu(str(out)) == []
+    res = fmpy.simulate_fmu(str(out), stop_time=1.0, output=["c.v"], relative_tolerance=1e-9)
+    v = res["c.v"]
+    np.testing.assert_allclose(v[-1], 2.0 * (1.0 - np.exp(-1.0 / 0.5)), rtol=1e-5)

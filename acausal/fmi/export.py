@@ -8,9 +8,10 @@ CasADi-generated residual and its Jacobian. CasADi generates C for nine function
 Jacobian, the ODE right-hand side, every variable of the model (``acfmu_out``), the
 residual and Jacobian of acausal's initialization (:mod:`acausal.solvers.initialization`,
 square case), the Jacobians the Co-Simulation solver needs, and the forward derivatives of
-the residual and of every variable (``fmi2GetDirectionalDerivative``). A fixed C wrapper (``fmu_template.c``, ``acfmu_cs.c``) implements
-the fmi2 functions; ``acfmu_model.h`` holds the model's sizes, start values and tables. They
-are compiled with the system C compiler (``$CC`` or ``gcc``) into
+the residual and of every variable (``fmi2GetDirectionalDerivative``). A fixed C wrapper
+(``fmu_template.c``, ``acfmu_cs.c``) implements the fmi2 functions; ``acfmu_model.h``
+holds the model's sizes, start values and tables. They are compiled with the system C
+compiler (``$CC`` or ``gcc``) into
 ``binaries/<platform>/<modelIdentifier>.so``; every C source, with the standard FMI 2.0
 headers taken from FMPy's package, is kept under ``sources/`` so the FMU can be rebuilt.
 

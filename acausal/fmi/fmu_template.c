@@ -178,9 +178,13 @@ static fmi2Status initialize(Comp *c) {
             res = inf_norm(r, n);
             scale = inf_norm(w, n);
             if (!isfinite(res)) break;
+            /* accepted at 1e-10 of the largest unknown (acausal's initialization accepts
+             * 1e-8). No further step: from the same start this stops where acausal's
+             * Newton stops, and a model started on a kink (a stop at x = 0) follows the
+             * same branch as acausal's own run */
             if (res <= 1e-10 * (scale > 1.0 ? scale : 1.0)) { ok = 1; break; }
-            if (acfmu_call(c, acfmu_init_jac, in, 5, o2, 1)) break;
-            if (acfmu_lu(c->ijac, n, c->ipiv)) break;
+            if (acfmu_call(c, acfmu_init_jac, in, 5, o2, 1) || acfmu_lu(c->ijac, n, c->ipiv))
+                break;
             acfmu_lu_solve(c->ijac, n, c->ipiv, r);
             for (i = 0; i < n; i++) w[i] -= r[i];
         }

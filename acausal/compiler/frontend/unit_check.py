@@ -144,6 +144,7 @@ class _Checker:
         self.flat = flat
         self.problems: list[str] = []
         self._parsed: dict[str, Any] = {}
+        self._memo: dict[int, Any] = {}  # unit value of each walked node, by element hash
         self._declared_units(flat)
         for symbol, _, unit, name, source in constants:
             self.by_name[symbol.name()] = self._parse(unit, f"constant {name}", source)
@@ -314,39 +315,41 @@ class _Checker:
             self.problems.append(f"{what} {_where(component, source)}: {errs[0]}")
 
     def _walk(self, expr: Any, errs: list[str]) -> Any:
-        """The unit value of a scalar SX expression (iterative, shared nodes once)."""
+        """The unit value of a scalar SX expression: iterative, each node once for the whole
+        check (equations share subexpressions: the medium's functions of one temperature);
+        a contradiction inside a shared node is reported with the first equation using it."""
         sx = ca.SX(expr)
         if sx.numel() != 1:
             return None
-        memo: dict[int, Any] = {}
-        stack = [sx]
-        by_hash, by_name = self.by_hash, self.by_name
+        memo, by_hash, by_name = self._memo, self.by_hash, self.by_name
+        root = sx.element_hash()
+        stack = [(sx, root)]
         while stack:
-            node = stack[-1]
-            h = node.element_hash()
+            node, h = stack[-1]
             if h in memo:
                 stack.pop()
                 continue
-            if node.is_constant():
+            op = node.op()
+            if op == _OP_CONST:
                 memo[h] = _LIT
                 stack.pop()
                 continue
-            if node.is_symbolic():
+            if op == _OP_SYMBOL:
                 memo[h] = by_hash[h] if h in by_hash else by_name.get(node.name())
                 stack.pop()
                 continue
-            n = node.n_dep()
-            deps = [node.dep(i) for i in range(n)]
-            pending = [d for d in deps if d.element_hash() not in memo]
+            deps = [node.dep(i) for i in range(node.n_dep())]
+            hashes = [d.element_hash() for d in deps]
+            pending = [(d, dh) for d, dh in zip(deps, hashes) if dh not in memo]
             if pending:
                 stack.extend(pending)
                 continue
             stack.pop()
-            memo[h] = _combine(node.op(), [memo[d.element_hash()] for d in deps], deps,
-                               errs)
-        return memo[sx.element_hash()]
+            memo[h] = _combine(op, [memo[dh] for dh in hashes], deps, errs)
+        return memo[root]
 
 
+_OP_CONST, _OP_SYMBOL = ca.OP_CONST, ca.OP_PARAMETER
 
 
 def _add(a: tuple, b: tuple) -> tuple:
