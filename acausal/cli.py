@@ -20,6 +20,7 @@ import importlib
 import importlib.util
 import json
 import os
+import re
 import site
 import sys
 import tempfile
@@ -37,7 +38,7 @@ from acausal.errors import (
     optional_import,
 )
 from acausal.lang.components import Component, ComponentArray
-from acausal.lang.declarations import ArrayDecl, StructuralParameter, Variable
+from acausal.lang.declarations import ArrayDecl, Parameter, StructuralParameter, Variable
 
 
 def load_model(spec: str) -> Any:
@@ -198,6 +199,8 @@ def _parse_value(item: str, path: str, text: str, decl: Any) -> Any:
             return text.lower() in _TRUE
         raise ParameterError(f"--param {item!r}: {text!r} is not true or false", path=path,
                              value=text)
+    if isinstance(decl, Parameter) and re.match(r"\s*[-+]?(\d|\.\d).*[A-Za-z%]", text):
+        return text  # a value with a unit ("2 bar"): compile() converts it to the declared one
     return _number(item, path, text)
 
 

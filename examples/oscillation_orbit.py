@@ -24,7 +24,10 @@ states with ``--cells 5``), each ten to forty times the cost of the integration 
 (half an hour per matrix over one period on a shared core), so the script uses central
 differences of plain integrations by default (``--jacobian exact`` for the sensitivities)
 and ``reuse_jacobian=True`` (chord steps while they converge, one more monodromy matrix at
-the solution). The numbers of a run are in ``docs/analysis.md``.
+the solution). Status: Newton does not converge on this case yet (it reduces the residual
+from 0.134 to 0.049 nominal units, then finds no descent step); the measurements are in
+``docs/analysis.md``, "Periodic orbits". The script exits with status 1 and the error's
+last residual when no orbit is found.
 """
 
 from __future__ import annotations
@@ -40,6 +43,7 @@ from oscillation_test_case import OscillationTestCase  # noqa: I001  (this folde
 
 import acausal
 from acausal.analysis import periodic_orbit
+from acausal.errors import OrbitError
 
 
 def upward_crossing_period(t: np.ndarray, y: np.ndarray, since: float) -> tuple[float, list]:
@@ -99,10 +103,15 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.transient:g} s)")
 
     t0 = time.perf_counter()
-    po = periodic_orbit(model, T_sim, start, rtol=args.rtol, atol=args.rtol, tol=args.tol,
-                        method=args.method, n_segments=args.segments, reuse_jacobian=True,
-                        jacobian=args.jacobian, fd_step=args.fd_step,
-                        progress=True)
+    try:
+        po = periodic_orbit(model, T_sim, start, rtol=args.rtol, atol=args.rtol, tol=args.tol,
+                            method=args.method, n_segments=args.segments, reuse_jacobian=True,
+                            jacobian=args.jacobian, fd_step=args.fd_step,
+                            progress=True)
+    except OrbitError as err:
+        print(f"\nno orbit: {err}\n(last residual {err.residual:.3g} in nominal units after "
+              f"{err.iterations} iterations, {time.perf_counter() - t0:.0f} s)")
+        return 1
     wall = time.perf_counter() - t0
     mu = po.floquet_multipliers
     print(f"\n{po}\nwall time {wall:.0f} s, {po.stats}")

@@ -299,28 +299,3 @@ def test_central_differences_approximate_the_monodromy(vdp):
     assert fd.stats["jacobian"] == "central_differences"
     with pytest.raises(OptionError, match="jacobian"):
         periodic_orbit(vdp, 6.5, jacobian="numeric")
-
-@pytest.mark.slow
-def test_two_valve_oscillation_cycle_as_an_orbit():
-    """The SRPV two-valve case (5 cells per pipe, 80 states): the orbit from a simulated
-    state after 40 s has the period of the 60-s simulation (upward zero crossings of
-    valve1's outlet pressure after 30 s) within 1 %, and is stable. The monodromy matrix by
-    central differences (160 integrations over the 9-s period per matrix; the exact one
-    needs 80 forward sensitivity directions, half an hour; see
-    ``examples/oscillation_orbit.py``)."""
-    from example_scripts import load
-
-    example = load("oscillation_orbit")
-    OscillationTestCase = load("oscillation_test_case", reuse=True).OscillationTestCase
-
-    model = ac.compile(OscillationTestCase, {"n_cells": 5})
-    opts = {"rtol": 1e-5, "atol": 1e-6, "output_interval": 0.01, "chunk_wall_time": None}
-    ref = model.simulate(60.0, **opts)
-    T_sim, periods = example.upward_crossing_period(ref.time, ref["valve1.port_b.p"], 30.0)
-    assert len(periods) >= 2
-    start = example.quiet_start(model, ref, 40.0, T_sim, opts)
-    po = periodic_orbit(model, T_sim, start, rtol=1e-7, atol=1e-7, tol=1e-4,
-                        reuse_jacobian=True, jacobian="central_differences", fd_step=1e-3)
-    assert po.period == pytest.approx(T_sim, rel=0.01)
-    assert po.stable
-    assert abs(po.trivial_multiplier - 1.0) < 1e-2

@@ -344,3 +344,18 @@ def test_every_number_factor_is_unknown_also_two() -> None:
 
     res = ac.compile(Twice).simulate(1.0, n_points=2)
     assert res["y"][-1] == pytest.approx(np.sin(2.0))
+
+
+def test_cli_param_with_a_unit_is_converted(capsys) -> None:
+    """``acausal stats --param src.V="2 kV"`` reaches compile() as a quantity and is
+    converted to the declared unit (V)."""
+    from acausal.cli import main, parse_params
+    from acausal.library.demos import RC
+
+    assert parse_params(["src.V=2 kV"], RC) == {"src.V": "2 kV"}
+    assert parse_params(["src.V=2"], RC) == {"src.V": 2.0}
+    m = ac.compile(RC, parse_params(["src.V=2 kV"], RC))
+    assert m.parameters["src.V"] == pytest.approx(2000.0)
+    assert main(["stats", "acausal.library.demos:RC", "--no-cache", "--param",
+                 "src.V=2 s"]) == 2
+    assert "dimension s" in capsys.readouterr().err
