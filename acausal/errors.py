@@ -400,7 +400,8 @@ __all__ = [
     "StructurallySingularError", "NoReferenceError", "AssumedStartWarning",
     "IndexReductionError", "InitializationError", "SolverError",
     "EvaluationError", "BoundsError", "InitialBoundsError", "BoundsWarning", "OptionError",
-    "IdentifiabilityWarning",
+    "IdentifiabilityWarning", "OrbitError", "FileFormatError", "DetachedModelError",
+    "UnitError", "UnitWarning",
     "CompilerWarning", "MissingDependencyError", "FMUExportError",
     "optional_import", "EXTRAS",
 ]

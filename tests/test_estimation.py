@@ -18,7 +18,7 @@ import pytest
 from scipy.optimize import least_squares
 
 import acausal as ac
-from acausal import Model, Parameter, Variable, connect, der
+from acausal import Model, Parameter, Variable, der
 from acausal.analysis import EstimationResult, estimate
 from acausal.errors import (
     IdentifiabilityWarning,
@@ -27,31 +27,15 @@ from acausal.errors import (
     ParameterError,
     UnknownNameError,
 )
-from acausal.library.translational import Damper, Fixed, Mass, Spring
 from acausal.math import sin, tanh
 from acausal.solvers.reference_problems import bouncing_ball
+from tests.analysis_models import Rig
 
 matplotlib.use("Agg")
 
 TRUTH = {"spring.c": 35.0, "damper.d": 6.0}
 SIGMA = 0.002
 T_END, N = 3.0, 151
-
-
-class Rig(Model):
-    """Library mass on a spring and a damper to a wall, released from 0.1 m."""
-
-    mass = Mass(m=1.0, s={"start": 0.1, "fixed": True}, v={"start": 0.0, "fixed": True})
-    spring = Spring(c=35.0)
-    damper = Damper(d=6.0)
-    wall = Fixed()
-
-    def equations(self):
-        connect(self.wall.flange, self.spring.flange_a)
-        connect(self.wall.flange, self.damper.flange_a)
-        connect(self.spring.flange_b, self.mass.flange_a)
-        connect(self.damper.flange_b, self.mass.flange_a)
-        return []
 
 
 class FrictionOscillator(Model):

@@ -19,9 +19,10 @@ import acausal as ac
 from acausal import Model, Variable, der
 from acausal.connectors import RealInput
 from acausal.errors import DetachedModelError
-from acausal.lang import Discrete, pre, reinit, sample, when
+from acausal.lang import Discrete, sample, when
 from acausal.solvers import simulate
 from acausal.solvers.simulation import native
+from tests.test_inputs import Ball  # a bouncing ball whose gravity is reduced by u
 
 SOLVERS = ["idas", "cvodes", "BDF"]
 HI, LO = 0.5, 0.2  # the relay's thresholds
@@ -64,19 +65,6 @@ class Sampled(Model):
     def equations(self):
         yield when(sample(0.0, 0.1), self.uk == self.u.u)
         yield der(self.x) == self.uk
-
-
-class Ball(Model):
-    """A bouncing ball whose gravity is reduced by the input."""
-
-    u = RealInput()
-    h = Variable(start=1.0, fixed=True)
-    v = Variable(start=0.0, fixed=True)
-
-    def equations(self):
-        yield der(self.h) == self.v
-        yield der(self.v) == -9.81 + self.u.u
-        yield when(self.h < 0, reinit(self.v, -0.8 * pre(self.v)))
 
 
 # data off the output grid (0.1 s), one time on it (2.4), ending before the stop time

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 import acausal as ac
-from acausal import Model, Parameter, Variable, connect, der
+from acausal import Model, Parameter, Variable, der
 from acausal.analysis import SensitivityResult, sensitivities
 from acausal.errors import OptionError, ParameterError, UnknownNameError
-from acausal.library.translational import Damper, Fixed, Mass, Spring
 from acausal.solvers.reference_problems import bouncing_ball
+from tests.analysis_models import Rig
 
 matplotlib.use("Agg")
 
@@ -66,22 +66,6 @@ class TornLoop(Model):
         yield self.z1 == self.k * self.x - self.z2
         yield self.z2**3 == self.a**3 * self.z1**3
         yield self.y == self.z1 + self.z2
-
-
-class Rig(Model):
-    """Library mass on a spring and a damper to a wall (k = 35 N/m, d = 6 N s/m)."""
-
-    mass = Mass(m=1.0, s={"start": 0.1, "fixed": True}, v={"start": 0.0, "fixed": True})
-    spring = Spring(c=35.0)
-    damper = Damper(d=6.0)
-    wall = Fixed()
-
-    def equations(self):
-        connect(self.wall.flange, self.spring.flange_a)
-        connect(self.wall.flange, self.damper.flange_a)
-        connect(self.spring.flange_b, self.mass.flange_a)
-        connect(self.damper.flange_b, self.mass.flange_a)
-        return []
 
 
 @pytest.fixture(scope="module")

@@ -173,3 +173,14 @@ def test_unknown_name_errors_carry_the_name_and_the_path():
         ac.linearize(ac.compile(MassSpringDamper), outputs=["m.ss"])
     assert (output.value.name, output.value.path) == ("m.ss", "MassSpringDamper")
     assert output.value.suggestions == ["m.s"]
+
+
+def test_every_error_class_is_exported_by_acausal_errors():
+    """Each exception and warning class defined in acausal.errors is in its ``__all__``."""
+    import inspect
+
+    import acausal.errors as errors
+
+    defined = {n for n, o in vars(errors).items() if inspect.isclass(o)
+               and issubclass(o, (Exception, Warning)) and o.__module__ == errors.__name__}
+    assert defined <= set(errors.__all__), sorted(defined - set(errors.__all__))
