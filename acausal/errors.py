@@ -378,7 +378,8 @@ class FMUExportError(AcausalError):
 
 #: The optional extras of ``pyproject.toml`` and the packages each brings.
 EXTRAS = {"data": ("pandas",), "plot": ("matplotlib",), "control": ("control", "slycot"),
-          "sweeps": ("pandas", "dask"), "fmi": ("fmpy",)}
+          "sweeps": ("pandas", "dask"), "fmi": ("fmpy",),
+          "files": ("pandas", "pyarrow", "tables")}
 
 
 def optional_import(module: str, extra: str, feature: str) -> Any:

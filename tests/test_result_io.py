@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import html
-import importlib.util
 import pickle
 import re
 import struct
@@ -301,35 +300,40 @@ def test_csv_written_by_hand_and_bad_tables(tmp_path):
 
 @pytest.mark.parametrize("suffix, engine, needed", [(".parquet", "pyarrow", "pyarrow"),
                                                     (".h5", "tables", "PyTables")])
-def test_parquet_and_hdf5_name_the_missing_package(rc, tmp_path, suffix, engine, needed):
-    if importlib.util.find_spec(engine) is not None:
-        pytest.skip(f"{engine} is installed")
-    with pytest.raises(MissingDependencyError, match=f"needs {needed}.*pip install {engine}"):
+def test_parquet_and_hdf5_name_the_missing_package(rc, tmp_path, monkeypatch, suffix, engine,
+                                                   needed):
+    from acausal.solvers import result_io
+
+    monkeypatch.setattr(result_io, "_engine_installed", lambda suffix: False)  # as if absent
+    with pytest.raises(MissingDependencyError,
+                       match=rf"needs {needed}.*pip install {engine}.*acausal\[files\]"):
         rc.save(tmp_path / f"rc{suffix}")
     assert not (tmp_path / f"rc{suffix}").exists()
 
 
-def test_parquet_and_hdf5_tables_through_pandas(rc, tmp_path, monkeypatch):
-    # pyarrow and PyTables are not installed here: the engines are stood in for by CSV
-    # (DataFrame.to_csv / read_csv), so this checks the table acausal hands to pandas and
-    # reads back (time first, one column per name), not the engines
-    pd = pytest.importorskip("pandas")
-    from acausal.solvers import result_io
+def test_parquet_round_trip_read_by_pyarrow(rc, tmp_path):
+    """The parquet file holds time and one column per name, as pyarrow itself reads it."""
+    pq = pytest.importorskip("pyarrow.parquet")
+    path = rc.save(tmp_path / "rc.parquet", names=["c.v", "r.i"], parameters=False)
+    table = pq.read_table(path)
+    assert table.column_names == ["time", "c.v", "r.i"]
+    np.testing.assert_allclose(table.column("c.v").to_numpy(), _closed_form(rc.time),
+                               atol=1e-7)
+    back = Result.load(path)
+    assert back.names == ["c.v", "r.i"]
+    np.testing.assert_array_equal(back.time, rc.time)
+    np.testing.assert_array_equal(back["r.i"], rc["r.i"])
 
-    monkeypatch.setattr(result_io, "_engine_installed", lambda suffix: True)
-    monkeypatch.setattr(pd.DataFrame, "to_parquet",
-                        lambda self, path, index: self.to_csv(path, index=index))
-    monkeypatch.setattr(pd, "read_parquet", lambda path: pd.read_csv(path))
-    monkeypatch.setattr(pd.DataFrame, "to_hdf",
-                        lambda self, path, key, mode: self.to_csv(path, index=False))
-    monkeypatch.setattr(pd, "read_hdf", lambda path, key: pd.read_csv(path))
-    for suffix in (".parquet", ".h5"):
-        path = rc.save(tmp_path / f"rc{suffix}", names=["c.v", "r.i"], parameters=False)
-        assert pd.read_csv(path).columns.tolist() == ["time", "c.v", "r.i"]
-        back = Result.load(path)
-        assert back.names == ["c.v", "r.i"]
-        np.testing.assert_array_equal(back.time, rc.time)
-        np.testing.assert_allclose(back["c.v"], _closed_form(rc.time), atol=1e-7)
+
+def test_hdf5_round_trip_read_by_pytables(rc, tmp_path):
+    """The HDF5 file has the table under the key ``result`` (PyTables opens it)."""
+    tables = pytest.importorskip("tables")
+    path = rc.save(tmp_path / "rc.h5", names=["c.v"], parameters=False)
+    with tables.open_file(str(path)) as h5:
+        assert "/result" in h5
+    back = Result.load(path)
+    assert back.names == ["c.v"]
+    np.testing.assert_allclose(back["c.v"], _closed_form(rc.time), atol=1e-7)
 
 
 def test_unknown_suffix_and_empty_result(rc, tmp_path):

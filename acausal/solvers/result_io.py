@@ -172,8 +172,8 @@ def _pandas_for(suffix: str, path: Path):
         need = "pyarrow (or fastparquet)" if suffix == ".parquet" else "PyTables"
         pip = "pyarrow" if suffix == ".parquet" else "tables"
         raise MissingDependencyError(f"{path.name}: a {suffix} result file needs {need}, "
-                                     f"which is not installed: pip install {pip} "
-                                     "(or save as .mat or .csv)")
+                                     f"which is not installed: pip install {pip} (or "
+                                     "pip install 'acausal[files]'; or save as .mat or .csv)")
     return pd
 
 
