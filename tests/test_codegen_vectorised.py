@@ -16,32 +16,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-import acausal as ac
 from acausal.compiler.backend.codegen import _colour_classes, generate_problem, solve_assignments
 from acausal.compiler.pipeline import compile_structure
 from acausal.compiler.symbolic.solve import LINEAR_CONSTANT, LINEAR_PARAMETER
-from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Resistor
 from acausal.problem import DAEProblem
-
-
-def _ladder(n: int) -> type:
-    class Ladder(ac.Model):
-        src = ConstantVoltage(V=1.0)
-        g = Ground()
-        rs = Resistor[n]
-        cs = Capacitor[n]
-
-        def equations(self):
-            ac.connect(self.src.n, self.g.p)
-            ac.connect(self.src.p, self.rs[0].p)
-            for i in range(n):
-                ac.connect(self.rs[i].n, self.cs[i].p)
-                ac.connect(self.cs[i].n, self.g.p)
-                if i + 1 < n:
-                    ac.connect(self.rs[i].n, self.rs[i + 1].p)
-            return []
-
-    return Ladder
+from benchmarks.structural_scaling import ladder
 
 
 def _assignments(cs) -> list[tuple[int, int]]:
@@ -101,7 +80,7 @@ def test_colour_classes_have_no_dependency_inside():
 def test_same_solutions_as_one_by_one(n):
     """Every assignment of the RC ladder equals (same CasADi expression, compared node by
     node) the per-equation ``solve_for`` of the graph."""
-    cs = compile_structure(_ladder(n), {})
+    cs = compile_structure(ladder(n), {})
     pairs = _assignments(cs)
     new = solve_assignments(cs.graph, pairs)
     old = [cs.graph.solve_for(e, v) for e, v in pairs]
@@ -124,7 +103,7 @@ def _count_calls(monkeypatch, owner, name: str) -> list[int]:
 def test_code_generation_does_not_substitute_per_equation(monkeypatch):
     """The number of ``casadi.substitute`` calls of code generation does not grow with the
     ladder (before: one per assignment, about 4 per stage)."""
-    structures = {n: compile_structure(_ladder(n), {}) for n in (20, 40)}
+    structures = {n: compile_structure(ladder(n), {}) for n in (20, 40)}
     counts = {}
     for n, cs in structures.items():
         count = _count_calls(monkeypatch, ca, "substitute")
@@ -138,7 +117,7 @@ def test_code_generation_does_not_substitute_per_equation(monkeypatch):
 def test_problem_set_up_does_not_index_per_output(monkeypatch):
     """``DAEProblem`` construction takes the states, derivatives and parameters apart in one
     call each (before: one ``SX.__getitem__`` per state, derivative and parameter)."""
-    cs = compile_structure(_ladder(30), {})
+    cs = compile_structure(ladder(30), {})
     problem = generate_problem(cs)
     count = _count_calls(monkeypatch, ca.SX, "__getitem__")
     DAEProblem(t=problem.t, x=problem.x, z=problem.z, p=problem.p, ode=problem.ode,

@@ -21,8 +21,9 @@ import acausal as ac
 from acausal import CompileOptions, Constant, Model, Parameter, Variable, der
 from acausal.compiler.frontend.flatten import flatten
 from acausal.errors import ParameterError, UnitError, UnitWarning
-from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Resistor
+from acausal.library.electrical import ConstantVoltage, Ground, Resistor
 from acausal.units import convert_value, format_dims, parse_unit
+from benchmarks.structural_scaling import ladder
 from tests.example_scripts import EXAMPLES, load
 
 # exponents of (m, kg, s, A, K, mol, cd)
@@ -263,21 +264,7 @@ def test_identical_stages_are_checked_once_but_a_modified_one_is_checked() -> No
     """The first instance of a class stands for the others with the same units; an instance
     whose units were modified is checked on its own."""
 
-    class Ladder(Model):
-        rs = Resistor[20]
-        src = ConstantVoltage(V=1.0)
-        g = Ground()
-        cs = Capacitor[20]
-
-        def equations(self):
-            ac.connect(self.src.p, self.rs[0].p)
-            for k in range(20):
-                if k:
-                    ac.connect(self.rs[k - 1].n, self.rs[k].p)
-                ac.connect(self.rs[k].n, self.cs[k].p)
-                ac.connect(self.cs[k].n, self.g.p)
-            ac.connect(self.src.n, self.g.p)
-
+    Ladder = ladder(20)  # the RC ladder of the scaling benchmark
     ac.compile(Ladder)
 
     # the 7th resistor's current declared in volts: its own law v = R*i is now wrong

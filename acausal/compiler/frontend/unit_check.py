@@ -34,14 +34,13 @@ from typing import Any
 
 import casadi as ca
 
-from acausal.compiler.frontend.flat import _short, source_text
+from acausal.compiler.frontend.flat import _short, short_expression, source_text
 from acausal.errors import UnitError, UnitWarning
 from acausal.units import ZERO, format_dims, parse_unit
 
 __all__ = ["check_units", "substitute_constants", "UNIT_MODES"]
 
 UNIT_MODES = ("error", "warn", "off")
-_ZERO = ZERO
 _TIME = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
 _MISSING = object()
 
@@ -161,7 +160,8 @@ class _Checker:
         try:
             u = parse_unit(text)
         except ValueError as exc:
-            self.problems.append(f"{who} {_where('', source)[3:].strip()}: unit {exc}")
+            where = f" [{_short(source)}]" if source else ""
+            self.problems.append(f"{who}{where}: unit {exc}")
             return None
         val = self._parsed[text] = (u.dims, u.scale)
         return val
@@ -390,8 +390,8 @@ def _mismatch(a: Any, b: Any) -> tuple[str, str] | None:
 
 
 def _operand(dep: Any) -> str:
-    s = str(dep)
-    return f"'{s}'" if "@" not in s and len(s) <= 60 else "a sub-expression"
+    text = short_expression(str(dep), 60)
+    return f"'{text}'" if text else "a sub-expression"
 
 
 _SAME = {getattr(ca, f"OP_{n}"): t for n, t in (
@@ -423,7 +423,7 @@ def _combine(op: int, vals: list[Any], deps: list[Any], errs: list[str]) -> Any:
             return _LIT
         known = a if isinstance(a, tuple) else b
         if op in (ca.OP_ATAN2, ):
-            return (_ZERO, 1.0) if isinstance(known, tuple) else _LIT
+            return (ZERO, 1.0) if isinstance(known, tuple) else _LIT
         if op == ca.OP_COPYSIGN:
             return a
         if a is None or b is None:
@@ -462,21 +462,21 @@ def _combine(op: int, vals: list[Any], deps: list[Any], errs: list[str]) -> Any:
             return a if not isinstance(a, tuple) else (
                 _mul(a[0], k), None if a[1] is None else abs(a[1]) ** k)
         for v, d in ((a, deps[0]), (b, deps[1])):
-            if isinstance(v, tuple) and not _same(v[0], _ZERO):
+            if isinstance(v, tuple) and not _same(v[0], ZERO):
                 errs.append(f"{_operand(d)} is in {_text(v)}: a power with a variable "
                             "exponent needs a dimensionless base and exponent")
                 return None
-        return (_ZERO, 1.0) if isinstance(a, tuple) or isinstance(b, tuple) else a
+        return (ZERO, 1.0) if isinstance(a, tuple) or isinstance(b, tuple) else a
     if op in _DIMLESS:
         a = vals[0]
         if isinstance(a, tuple):
-            if not _same(a[0], _ZERO):
+            if not _same(a[0], ZERO):
                 hint = (" (write it as omega*time with omega = Constant(1.0, unit='rad/s') "
                         "or a frequency parameter)" if _same(a[0], _TIME) else "")
                 errs.append(f"the argument {_operand(deps[0])} of {_NAMES[op]} is in "
                             f"{_text(a)}: it must be dimensionless{hint}")
                 return None
-            return (_ZERO, 1.0)
+            return (ZERO, 1.0)
         return a
     if op in _LOGIC:
         return _LIT
