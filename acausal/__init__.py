@@ -90,9 +90,11 @@ if TYPE_CHECKING:
     import pandas
 
     from acausal.analysis import (
+        ContinuationResult,
         EstimationResult,
         PeriodicOrbit,
         SensitivityResult,
+        continuation,
         estimate,
         periodic_orbit,
         sensitivities,
@@ -106,9 +108,9 @@ if TYPE_CHECKING:
 __all__ += ["CompiledModel", "compile", "CompileOptions"]
 #: Names of :mod:`acausal.analysis` (sensitivities, estimation, periodic orbits), lazy too.
 _ANALYSIS = ("sensitivities", "SensitivityResult", "estimate", "EstimationResult",
-             "periodic_orbit", "PeriodicOrbit")
+             "periodic_orbit", "PeriodicOrbit", "continuation", "ContinuationResult")
 __all__ += ["sensitivities", "SensitivityResult", "estimate", "EstimationResult",
-            "periodic_orbit", "PeriodicOrbit"]
+            "periodic_orbit", "PeriodicOrbit", "continuation", "ContinuationResult"]
 
 
 def __getattr__(name: str) -> Any:

@@ -553,7 +553,8 @@ def build_parser() -> argparse.ArgumentParser:
     fm.add_argument("-o", "--output", required=True, help="the .fmu file to write")
     fm.add_argument("--kind", choices=["me", "cs", "both"], default="me",
                     help="Model Exchange, Co-Simulation or both (me)")
-    fm.add_argument("--fmi", default="2.0", help="FMI version (2.0)")
+    fm.add_argument("--fmi", choices=["2", "2.0", "3", "3.0"], default="2.0",
+                    help="FMI version: 2.0, or 3.0 (Model Exchange only) (2.0)")
     fm.add_argument("--param", action="append", metavar="PATH=VALUE", help=_PARAM_HELP)
     fm.set_defaults(func=_cmd_fmu)
     # the catalogue's own default (acausal.catalogue.DEFAULT_PATH), written out here: importing

@@ -243,6 +243,15 @@ class OrbitError(SolverError):
         super().__init__(message, **kw)
 
 
+class ContinuationError(SolverError):
+    """A continuation (:func:`acausal.analysis.continuation`) could not start or go on: the
+    start is no equilibrium or orbit and Newton fails there; ``parameter`` is where."""
+
+    def __init__(self, message: str, *, parameter: float = float("nan"), **kw: Any) -> None:
+        self.parameter = parameter
+        super().__init__(message, **kw)
+
+
 class EvaluationError(AcausalError):
     """A NaN, infinity or division by zero was produced when evaluating the model."""
 
@@ -376,6 +385,12 @@ class FMUExportError(AcausalError):
     state selection), no C compiler, or a build that failed (the message names the cause)."""
 
 
+class FMUImportError(AcausalError):
+    """An FMU cannot be imported as a component (:func:`acausal.fmi.fmu_component`): not an
+    FMU, FMI 3.0 or Co-Simulation only, no binary for this platform, events, or an unknown
+    variable name; the message names the file and the variable."""
+
+
 #: The optional extras of ``pyproject.toml`` and the packages each brings.
 EXTRAS = {"data": ("pandas",), "plot": ("matplotlib",), "control": ("control", "slycot"),
           "sweeps": ("pandas", "dask"), "fmi": ("fmpy",),
@@ -402,7 +417,7 @@ __all__ = [
     "IndexReductionError", "InitializationError", "SolverError",
     "EvaluationError", "BoundsError", "InitialBoundsError", "BoundsWarning", "OptionError",
     "IdentifiabilityWarning", "OrbitError", "FileFormatError", "DetachedModelError",
-    "UnitError", "UnitWarning",
-    "CompilerWarning", "MissingDependencyError", "FMUExportError",
+    "UnitError", "UnitWarning", "ContinuationError",
+    "CompilerWarning", "MissingDependencyError", "FMUExportError", "FMUImportError",
     "optional_import", "EXTRAS",
 ]

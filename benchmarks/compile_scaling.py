@@ -24,8 +24,11 @@ the total over that of the previous N (10 means linear for a tenfold N).
 
 pymoca (Modelica -> CasADi) is compiled at N = 100 and 300 in the same run when it is
 importable (it is not a dependency; ``pip install pymoca`` in the benchmark's environment);
+or in another interpreter given by ``--pymoca-python PATH`` (a subprocess, timed inside it:
+``python3 -m venv /tmp/pymoca-venv && /tmp/pymoca-venv/bin/pip install pymoca casadi``);
 otherwise the comparison is skipped. Run:
-``python benchmarks/compile_scaling.py [N ...] [--repeat R] [--no-pymoca]``.
+``python benchmarks/compile_scaling.py [N ...] [--repeat R] [--no-pymoca]
+[--pymoca-python PATH]``.
 """
 
 from __future__ import annotations
@@ -126,24 +129,50 @@ def compile_once(n: int, clock: str = "wall") -> dict[str, float]:
 
 def run(n: int, repeat: int) -> dict[str, float]:
     """The minimum of every figure of :func:`compile_once` over ``repeat`` compiles, which
-    alternate the stage clock (wall, CPU, wall, ...; at least one of each)."""
+    alternate the stage clock (wall, CPU, wall, ...); ``repeat=1`` (for N = 100,000: one
+    compile takes minutes) gives the stages on the wall clock only."""
     best: dict[str, float] = {}
-    for k in range(max(2, repeat)):
+    for k in range(max(1, repeat)):
         r = compile_once(n, "wall" if k % 2 == 0 else "cpu")
         for key, v in r.items():
             best[key] = min(best.get(key, v), v)
     return best
 
 
-def pymoca_time(n: int) -> float | None:
+#: What a separate interpreter runs to time pymoca (``--pymoca-python``): the Modelica text
+#: on stdin, the wall seconds of parse + CasADi generation on stdout.
+_PYMOCA_SCRIPT = """
+import sys, time
+from pymoca import parser
+from pymoca.backends.casadi import generator
+src = sys.stdin.read()
+t0 = time.perf_counter()
+generator.generate(parser.parse(src), "Ladder")
+print(time.perf_counter() - t0)
+"""
+
+
+def pymoca_time(n: int, python: str | None = None) -> float | None:
     """Wall seconds of pymoca's Modelica -> CasADi model of the same ladder, or None when
-    pymoca is not importable."""
+    pymoca is not available. With ``python`` (an interpreter with pymoca installed, e.g.
+    ``/tmp/pymoca-venv/bin/python``) pymoca runs there in a subprocess, timed inside it, so
+    that pymoca need not share acausal's environment; otherwise in this process when
+    importable."""
+    src = _modelica_ladder(n)
+    if python:
+        import subprocess
+        try:
+            out = subprocess.run([python, "-c", _PYMOCA_SCRIPT], input=src, text=True,
+                                 capture_output=True, check=True, timeout=3600)
+        except (OSError, subprocess.SubprocessError) as exc:
+            print(f"pymoca through {python} failed: {exc}", flush=True)
+            return None
+        return float(out.stdout.split()[-1])
     try:
         from pymoca import parser
         from pymoca.backends.casadi import generator
     except ImportError:
         return None
-    src = _modelica_ladder(n)
     t0 = time.perf_counter()
     tree = parser.parse(src)
     generator.generate(tree, "Ladder")
@@ -173,9 +202,12 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("sizes", type=int, nargs="*", default=[100, 1000, 10000],
                     help="ladder stages N (default: 100 1000 10000)")
     ap.add_argument("--repeat", type=int, default=4,
-                    help="compiles per N, alternating the stage clock (at least 2, at most 2 "
-                         "for N >= 10000); minimum kept")
+                    help="compiles per N, alternating the stage clock (at most 2 for "
+                         "N >= 10000; 1: stages on the wall clock only); minimum kept")
     ap.add_argument("--no-pymoca", action="store_true", help="skip the pymoca comparison")
+    ap.add_argument("--pymoca-python", metavar="PATH", default=None,
+                    help="interpreter with pymoca installed (pymoca is then run there, in a "
+                         "subprocess; default: this interpreter, if pymoca imports)")
     args = ap.parse_args(argv)
     print(f"acausal from {os.path.dirname(ac.__file__)}", flush=True)
     previous, prev_n = None, 1
@@ -199,13 +231,13 @@ def main(argv: list[str] | None = None) -> None:
         previous, prev_n = (r["total_wall"], r["total_cpu"]), n
     if not args.no_pymoca:
         for n in (100, 300):
-            t = pymoca_time(n)
+            t = pymoca_time(n, args.pymoca_python)
             if t is None:
-                print("pymoca not importable: comparison skipped", flush=True)
+                print("pymoca not available: comparison skipped", flush=True)
                 break
             ours = (results[n] if n in results else run(n, 2))["total_wall"]
-            print(f"pymoca N={n}: {t:.3f} s vs acausal {ours:.3f} s: {t / ours:.1f}x",
-                  flush=True)
+            print(f"pymoca N={n}: {t:.3f} s vs acausal {ours:.3f} s: {t / ours:.1f}x "
+                  f"(target >= 20x at N = 300)", flush=True)
 
 
 if __name__ == "__main__":

@@ -12,8 +12,12 @@ Run::
     python examples/friction_volume_sweep.py [--quick] [--out DIR] [--scheduler tcp://...]
 
 Compiles once and runs :func:`acausal.sweep` (local pool of ``--workers`` processes; a
-dask.distributed cluster with ``--scheduler``). Writes ``friction_volume.csv``,
-``amplitude.png`` and ``period.png`` into ``--out`` (default ``out/friction_volume``).
+dask.distributed cluster with ``--scheduler``). The full grid runs the model's functions as
+C code (``codegen=True``; ``--no-codegen`` for SX functions, ``--codegen`` also for
+``--quick``): the library is built once, before the workers start (about a minute the first
+time on this machine, then cached on disk), and every worker loads it. Writes
+``friction_volume.csv``, ``amplitude.png`` and ``period.png`` into ``--out`` (default
+``out/friction_volume``).
 ``--quick``: 5 cells, 40 s, friction and volume scales {0.5, 1} (4 points, ~30 s on one
 core).
 """
@@ -65,6 +69,7 @@ def run(args) -> object:
     try:
         raw = pc.sweep(m.problem, grid, metric, stop_time=stop, executor=executor,
                             solver="idas", rtol=1e-5, atol=1e-6, output_interval=0.01,
+                            codegen=not quick if args.codegen is None else args.codegen,
                             **pc.sweep_kwargs(args))
     finally:
         close()
@@ -73,7 +78,8 @@ def run(args) -> object:
     df.insert(0, "vol_scale", [v for _, v in pairs])
     df.insert(0, "fric_scale", [f for f, _ in pairs])
     df = df.set_index(["fric_scale", "vol_scale"])
-    print(f"sweep: {len(df)} points in {wall:.1f} s wall time")
+    print(f"sweep: {len(df)} points in {wall:.1f} s wall time; built by the workers: "
+          f"{raw.attrs.get('builds') or 'nothing'}")
     for line in pc.errors_summary(df):
         print(line)
     return df, pd
@@ -124,6 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--stop-time", type=float, default=None, help="60 s (--quick 40 s)")
     ap.add_argument("--fric", type=float, nargs="+", default=None, help="friction scales")
     ap.add_argument("--vol", type=float, nargs="+", default=None, help="volume scales")
+    ap.add_argument("--codegen", action=argparse.BooleanOptionalAction, default=None,
+                    help="C code of the model functions (default: on, off with --quick)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

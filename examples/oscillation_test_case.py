@@ -30,8 +30,9 @@ deflections in each period. It writes
 cycle with 5, 10 and 20 cells within ±2 %, here the period agrees to 0.1 %). The whole
 script then takes about 10-15 s; the full form about 15-25 s.
 
-Result with the reference parameters (10 cells, IDAS): a stick-slip limit cycle of both
-valves with period 8.98 s (five periods over the last 30 s within 3.7 %), valve1 outlet
+Result with the reference parameters (10 cells, IDAS): a stick-slip oscillation of both
+valves (over the 60 s run; it is a long transient that dies out near 100 s, see
+docs/analysis.md) with period 8.98 s (five periods over the last 30 s within 3.7 %), valve1 outlet
 1.81-2.18 bar (peak-to-peak 0.36 bar, mean 2.019 bar), valve2 mean 0.992 bar, valve1 disc
 14.7-18.7°, valve2 disc 17.3-20.0°, friction swinging ±39 N, both pistons stuck for 35-55 %
 of each period at each extreme (srpv-physics.md §4: period ≈ 8.8 s, 1.82-2.18 bar,

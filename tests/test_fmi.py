@@ -11,6 +11,7 @@ from __future__ import annotations
 import ctypes
 import subprocess
 import zipfile
+from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,8 @@ from acausal import Model, Parameter, Variable, connect, der  # noqa: E402
 from acausal.connectors import RealInput, RealOutput  # noqa: E402
 from acausal.errors import FMUExportError, OptionError  # noqa: E402
 from acausal.fmi import export_fmu  # noqa: E402
-from acausal.library.demos import RC, BouncingBall  # noqa: E402
+from acausal.fmi.import_ import fmpy_logger_callbacks  # noqa: E402
+from acausal.library.demos import RC, Pendulum  # noqa: E402
 from acausal.library.translational import Damper, Fixed, Force, Mass, Spring  # noqa: E402
 
 
@@ -199,29 +201,14 @@ def test_fmu_holds_sources_that_rebuild(build, tmp_path):
 
 def test_get_real_of_unknown_value_reference_is_an_error_with_a_message(build, tmp_path):
     from fmpy.fmi1 import FMICallException
-    from fmpy.fmi2 import (
-        FMU2Model,
-        fmi2CallbackAllocateMemoryTYPE,
-        fmi2CallbackFreeMemoryTYPE,
-        fmi2CallbackFunctions,
-        fmi2CallbackLoggerTYPE,
-        fmi2OK,
-    )
-    from fmpy.logging import addLoggerProxy
+    from fmpy.fmi2 import FMU2Model, fmi2OK
 
     fmu = build["rc"][1]
     md = fmpy.read_model_description(str(fmu))
     unzipped = fmpy.extract(str(fmu), unzipdir=str(tmp_path / "x"))
-    messages = []
-
-    def logger(env, name, status, category, message):
-        messages.append((status, message.decode()))
-
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-    addLoggerProxy(ctypes.byref(callbacks))
+    messages: deque[str] = deque()
+    # FMPy's logger proxy keeps one process-wide logger: acausal's, which outlives the test
+    callbacks = fmpy_logger_callbacks(messages)
     m = FMU2Model(guid=md.guid, unzipDirectory=unzipped,
                   modelIdentifier=md.modelExchange.modelIdentifier, instanceName="rc")
     m.instantiate(callbacks=callbacks)
@@ -233,7 +220,7 @@ def test_get_real_of_unknown_value_reference_is_an_error_with_a_message(build, t
     with pytest.raises(FMICallException) as info:  # FMPy's wrapper raises on fmi2Error
         m.fmi2GetReal(m.component, vr, 1, value)
     assert info.value.status == 3  # fmi2Error, not a crash
-    assert any(s == 3 and "value reference 12345" in msg for s, msg in messages), messages
+    assert any("value reference 12345" in msg for msg in messages), messages
     # a known one still works: c.v at t = 0 is the fixed start value 0
     cv = next(v.valueReference for v in md.modelVariables if v.name == "c.v")
     assert m.fmi2GetReal(m.component, (ctypes.c_uint32 * 1)(cv), 1, value) == fmi2OK
@@ -242,9 +229,9 @@ def test_get_real_of_unknown_value_reference_is_an_error_with_a_message(build, t
     m.freeInstance()
 
 
-def test_hybrid_model_is_not_supported_yet(tmp_path):
-    with pytest.raises(FMUExportError, match="BouncingBall is a hybrid model.*not supported"):
-        export_fmu(ac.compile(BouncingBall), tmp_path / "ball.fmu")
+def test_dynamic_state_selection_is_not_supported_yet(tmp_path):
+    with pytest.raises(FMUExportError, match="Pendulum uses dynamic state selection"):
+        export_fmu(ac.compile(Pendulum), tmp_path / "pendulum.fmu")
 
 
 def test_missing_c_compiler_is_named(monkeypatch, tmp_path):
@@ -255,8 +242,8 @@ def test_missing_c_compiler_is_named(monkeypatch, tmp_path):
 
 def test_unsupported_options_are_option_errors(tmp_path):
     model = ac.compile(RC)
-    with pytest.raises(OptionError, match="only FMI 2.0"):
-        export_fmu(model, tmp_path / "rc.fmu", fmi_version="3.0")
+    with pytest.raises(OptionError, match="use '2.0' or '3.0'"):   # FMI 3.0: test_fmi3.py
+        export_fmu(model, tmp_path / "rc.fmu", fmi_version="1.0")
     with pytest.raises(OptionError, match="kind='xx'"):
         export_fmu(model, tmp_path / "rc.fmu", kind="xx")
 
@@ -326,3 +313,127 @@ def test_cli_fmu_command_writes_a_valid_fmu_with_the_given_parameter(tmp_path):
     res = fmpy.simulate_fmu(str(out), stop_time=1.0, output=["c.v"], relative_tolerance=1e-9)
     v = res["c.v"]
     np.testing.assert_allclose(v[-1], 2.0 * (1.0 - np.exp(-1.0 / 0.5)), rtol=1e-5)
+
+
+def test_initial_unknowns_list_their_dependencies(build):
+    """InitialUnknowns' dependencies, from the initialization's sparsity: on the parameters,
+    the inputs and the states with fixed start values (``initial="exact"``), read off the
+    equations. ``m s'' = -c (s - s_rel0 - s0) - d s' + u``: ``der(m.v)`` depends on every
+    parameter of that line, on the input and on both states; ``y = s``."""
+    md = fmpy.read_model_description(str(build["msd"][1]))
+    deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.initialUnknowns}
+    assert deps == {"der(m.s)": ["m.v"], "y.u": ["m.s"],
+                    "der(m.v)": sorted(["m.m", "k.c", "k.s_rel0", "d.d", "f.s0", "u.u", "m.s",
+                                        "m.v"])}
+    # TornLoop: v comes from the initial equation v = 2 a, so v and der(v) = -z(v) depend
+    # on a only (v's start value is not a condition: initial="approx", an unknown)
+    md = fmpy.read_model_description(str(build["loop"][1]))
+    deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.initialUnknowns}
+    assert deps == {"v": ["a"], "der(v)": ["a"]}
+
+
+def test_fmu_state_get_set_and_serialize(build, tmp_path):
+    """Co-Simulation: the state saved at t = 0.5 and set again (directly, and after a
+    serialization round trip) gives the uninterrupted run's value at t = 1 exactly, and that
+    value is the driven mass-spring-damper's closed form."""
+    from fmpy.fmi2 import FMU2Slave
+
+    fmu = build["msd"][1]
+    md = fmpy.read_model_description(str(fmu))
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(str(fmu), str(tmp_path / "u")),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="state")
+    s.instantiate()
+    s.setupExperiment(tolerance=1e-9, startTime=0.0)
+    s.setReal([vr["u.u"]], [2.0])
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+
+    def run(t0: float, n: int) -> float:
+        for k in range(n):
+            s.doStep(currentCommunicationPoint=t0 + 0.05 * k, communicationStepSize=0.05)
+        return s.getReal([vr["m.s"]])[0]
+
+    run(0.0, 10)
+    state = s.getFMUstate()
+    blob = s.serializeFMUstate(state)
+    first = run(0.5, 10)
+    s.setFMUstate(state)
+    assert run(0.5, 10) == first
+    restored = s.deSerializeFMUstate(blob)
+    s.setFMUstate(restored)
+    assert run(0.5, 10) == first
+    assert first == pytest.approx(float(msd_closed_form(np.array(1.0), 2.0)), rel=1e-7)
+    s.freeFMUstate(state)
+    s.freeFMUstate(restored)
+    s.terminate()
+    s.freeInstance()
+
+
+class StiffPair(Model):
+    """``der(a) = -1e4 (a - b)``, ``der(b) = -b`` (eigenvalues -1e4 and -1) from a = 0,
+    b = 1: ``a = C e^-t - C e^(-1e4 t)`` with ``C = 1e4 / (1e4 - 1)``."""
+
+    a = Variable(start=0.0, fixed=True)
+    b = Variable(start=1.0, fixed=True)
+
+    def equations(self):
+        yield der(self.a) == -1e4 * (self.a - self.b)
+        yield der(self.b) == -self.b
+
+
+def test_co_simulation_solver_is_stiff_and_of_order_four(tmp_path):
+    """The CS solver (RODAS4) on a stiff pair over 10 s with communication steps of 0.1 s:
+    the error of ``a`` against the closed form stays below rtol / 10, the steps do not
+    follow the stiffness (an explicit method needs > 5e4 for stability alone) and grow by
+    about 100^(1/4) = 3.2 from rtol 1e-8 to 1e-10, as an order-4 method's do (the order-2
+    Rosenbrock solver before it: 2088 steps at 1e-8, and 4.6 times as many at 1e-10)."""
+    fmu = export_fmu(ac.compile(StiffPair), tmp_path / "stiff.fmu", kind="cs")
+    C = 1e4 / (1e4 - 1)
+    steps = {}
+    for rtol in (1e-8, 1e-10):
+        messages: list[bytes] = []
+        res = fmpy.simulate_fmu(str(fmu), stop_time=10.0, output_interval=0.1,
+                                relative_tolerance=rtol, output=["a"], debug_logging=True,
+                                logger=lambda *args, into=messages: into.append(args[-1]))
+        t = res["time"]
+        exact = C * np.exp(-t) - C * np.exp(-1e4 * t)
+        assert np.max(np.abs(res["a"] - exact)) < 0.1 * rtol
+        fmpy_logger_callbacks()  # simulate_fmu freed its logger, FMPy's proxy still uses it
+        found = [m for m in messages if b"steps" in m]
+        steps[rtol] = int(found[0].split(b":")[1].split()[0])
+    assert steps[1e-8] < 500
+    assert 2.5 < steps[1e-10] / steps[1e-8] < 3.7
+
+
+@pytest.mark.slow
+def test_oscillation_case_co_simulation_matches_acausal(tmp_path):
+    """The two-valve oscillation case (140 states, stick-slip limit cycle) over 10 s: the
+    Co-Simulation FMU (RODAS4 at rtol 1e-6) against acausal's IDAS (rtol 1e-9) within 1e-3
+    relative (absolute floor 1e-3 of the largest magnitude, 1e-12 for a variable that is
+    zero up to roundoff) on every output (the states), their derivatives and the linkage's
+    accelerations, the most sensitive variables of the model (measured: 0.44 of the
+    tolerance on all 1719 variables, docs/fmi.md). The export takes 3-5 minutes on a
+    loaded 2-core machine, the FMU's run 0.5 (make test-slow)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    from oscillation_test_case import OscillationTestCase
+
+    model = ac.compile(OscillationTestCase)
+    fmu = export_fmu(model, tmp_path / "osc.fmu", kind="cs")
+    assert validate_fmu(str(fmu)) == []
+    md = fmpy.read_model_description(str(fmu))
+    names = [v.name for v in md.modelVariables
+             if v.causality == "output" or v.derivative is not None]
+    names += [f"der(der(valve1.actuator.mechanism.rod_end.frame_b.R[{i},{j}]))"
+              for i in (0, 1) for j in (0, 1)]
+    res = fmpy.simulate_fmu(str(fmu), stop_time=10.0, output_interval=0.01,
+                            relative_tolerance=1e-6, output=names)
+    ref = model.simulate(10.0, output_interval=0.01, rtol=1e-9, atol=1e-9)
+    assert np.allclose(res["time"], ref.time, atol=1e-9)
+    for n in names:
+        a, b = np.asarray(res[n]), np.asarray(ref[n])
+        floor = max(1e-3 * float(np.max(np.abs(b))), 1e-12)
+        np.testing.assert_allclose(a, b, rtol=1e-3, atol=floor, err_msg=n)

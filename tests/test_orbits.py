@@ -13,11 +13,17 @@ and independent scipy integrations.
   multiplier is ``exp(-2 a 2 pi / omega)``. Also with ``r^2`` through a torn block.
 * Van der Pol, ``mu = 10`` (stiff relaxation cycle): multiple shooting against the period
   of a long scipy Radau run measured from its zero crossings.
+* Newton-Picard on the return map (``method="newton_picard"``): the same published period
+  and Liouville multiplier, both multipliers of a three-state cycle in closed form, the
+  torn-block cycle.
+* Design sensitivities (``orbit_sensitivities``) on the Hopf normal form, whose cycle has the
+  radius ``sqrt(mu)`` and the period ``2 pi / omega``.
 """
 
 from __future__ import annotations
 
 import math
+import shutil
 
 import matplotlib
 import numpy as np
@@ -299,3 +305,158 @@ def test_central_differences_approximate_the_monodromy(vdp):
     assert fd.stats["jacobian"] == "central_differences"
     with pytest.raises(OptionError, match="jacobian"):
         periodic_orbit(vdp, 6.5, jacobian="numeric")
+
+
+# ---------------------------------------------------------------------- Newton-Picard
+class SlowPolarCycle(Model):
+    """The polar cycle (``dr/dt = a r (1 - r^2)``, ``dtheta/dt = omega``) and a decoupled
+    decay ``w' = -b w``: the nontrivial multipliers are ``exp(-2 a T)`` (radial) and
+    ``exp(-b T)``, ``T = 2 pi / omega``; with a small ``a`` the radial one is near 1, so
+    plain returns alone would converge slowly."""
+
+    a = Parameter(0.05)
+    b = Parameter(1.0)
+    omega = Parameter(2 * math.pi)
+    x = Variable(start=1.3, fixed=True)
+    y = Variable(start=0.0, fixed=True)
+    w = Variable(start=0.5, fixed=True)
+
+    def equations(self):
+        r2 = self.x**2 + self.y**2
+        yield der(self.x) == self.a * self.x * (1 - r2) - self.omega * self.y
+        yield der(self.y) == self.a * self.y * (1 - r2) + self.omega * self.x
+        yield der(self.w) == -self.b * self.w
+
+
+class Hopf(Model):
+    """The Hopf normal form ``z' = (mu + i omega) z - |z|^2 z``: the cycle ``|z| = sqrt(mu)``
+    with period ``2 pi / omega``, so ``d(amplitude of x)/d(mu) = 1 / sqrt(mu)`` (the
+    peak-to-peak of ``x`` is ``2 sqrt(mu)``) and ``d(period)/d(omega) = -2 pi / omega^2``;
+    the amplitude does not depend on ``omega``, nor the period on ``mu``."""
+
+    mu = Parameter(0.5)
+    omega = Parameter(2.0)
+    x = Variable(start=0.3, fixed=True)
+    y = Variable(start=0.0, fixed=True)
+
+    def equations(self):
+        r2 = self.x**2 + self.y**2
+        yield der(self.x) == self.mu * self.x - self.omega * self.y - self.x * r2
+        yield der(self.y) == self.omega * self.x + self.mu * self.y - self.y * r2
+
+
+def test_newton_picard_van_der_pol_published_period(vdp):
+    """The return map to ``x = 0`` (upwards) from a point off the cycle: the published
+    period, and the multiplier (Ritz value, central differences of returns) against
+    Liouville's formula integrated by scipy."""
+    po = periodic_orbit(vdp, 6.5, {"x": 1.5, "y": 0.5}, method="newton_picard",
+                        section=("x", 0.0), rtol=1e-10, atol=1e-12, tol=1e-8, fd_step=1e-3)
+    assert po.method == "newton_picard" and "crossed upwards" in po.section
+    assert po.period == pytest.approx(VDP_PERIOD_MU1, abs=1e-8)
+    assert po.x0["x"] == pytest.approx(0.0, abs=1e-10) and po.x0["y"] > 0
+    sol = solve_ivp(_vdp_rhs(1.0), (0.0, po.period), [po.x0["x"], po.x0["y"], 0.0],
+                    method="DOP853", rtol=1e-12, atol=1e-12)
+    assert sol.y[:2, -1] == pytest.approx(sol.y[:2, 0], abs=1e-7)  # scipy closes it too
+    (other,) = po.nontrivial_multipliers
+    assert other.real == pytest.approx(math.exp(sol.y[2, -1]), rel=2e-3)
+    assert po.stable and po.trivial_multiplier == 1.0
+    assert po.time[-1] == pytest.approx(po.period)
+    assert po.stats["options"]["method"] == "newton_picard"
+
+
+def test_newton_picard_from_a_simulation_default_section(vdp):
+    res = vdp.simulate(30.0)
+    po = periodic_orbit(vdp, 7.0, res, method="newton_picard", rtol=1e-10, atol=1e-12,
+                        tol=1e-8)
+    assert po.period == pytest.approx(VDP_PERIOD_MU1, abs=1e-8)
+
+
+@pytest.mark.parametrize("n_subspace", [1, 2])
+def test_newton_picard_two_multipliers_closed_form(n_subspace):
+    """Both nontrivial multipliers of the three-state cycle against ``exp(-2 a T)`` and
+    ``exp(-b T)``; started with a one-dimensional subspace, the Newton part takes the
+    radial direction (0.905), and the subspace grows by the direction of ``w`` (0.368, above
+    the contraction target 0.5 of the plain returns)."""
+    model = ac.compile(SlowPolarCycle)
+    po = periodic_orbit(model, 1.1, {"x": 1.3, "y": 0.0, "w": 0.5}, method="newton_picard",
+                        section=("y", 0.0), rtol=1e-10, atol=1e-12, tol=1e-8,
+                        n_subspace=n_subspace, fd_step=1e-3)
+    assert po.period == pytest.approx(1.0, rel=1e-8)
+    assert abs(po.x0["w"]) < 1e-7 and po.x0["x"] == pytest.approx(1.0, abs=1e-7)
+    expected = [math.exp(-2 * 0.05), math.exp(-1.0)]
+    got = np.sort(np.abs(po.nontrivial_multipliers))[::-1]
+    assert got == pytest.approx(expected, rel=1e-4)
+    assert po.stats["n_subspace"] == 2
+    # Newton on the slow direction: far fewer iterations than plain returns would need
+    # (0.905^k from a radial error of 0.3 to 1e-8: about 170)
+    assert po.iterations <= 8
+
+
+@pytest.mark.parametrize("solver", ["idas", "cvodes"])
+def test_newton_picard_torn_block_cycle(solver):
+    model = ac.compile(TornPolarCycle)
+    T = 2 * math.pi / 3.0
+    po = periodic_orbit(model, 1.1 * T, solver=solver, method="newton_picard", rtol=1e-8,
+                        atol=1e-10, tol=1e-7)
+    assert po.period == pytest.approx(T, rel=1e-6)
+    assert po.nontrivial_multipliers[0].real == pytest.approx(math.exp(-2 * 0.5 * T),
+                                                              rel=2e-2)
+    assert np.max(np.abs(po["w"] - 1.0)) < 1e-6
+
+
+def test_newton_picard_section_never_crossed(vdp):
+    """A section beyond the cycle's range of ``x`` (|x| < 2.01): no return, a named error."""
+    with pytest.raises(OrbitError, match="no return to the section"):
+        periodic_orbit(vdp, 6.5, {"x": 1.5, "y": 0.5}, method="newton_picard",
+                       section=("x", 5.0))
+    with pytest.raises(OptionError, match="n_segments"):
+        periodic_orbit(vdp, 6.5, method="newton_picard", n_segments=4)
+
+
+# ---------------------------------------------------------------------- design sensitivities
+@pytest.mark.parametrize("method", ["shooting", "newton_picard"])
+def test_orbit_sensitivities_hopf_closed_form(method):
+    from acausal.analysis import orbit_sensitivities
+
+    model = ac.compile(Hopf)
+    mu, omega = 0.5, 2.0
+    po = periodic_orbit(model, 3.0, {"x": 0.6, "y": 0.1}, method=method, rtol=1e-10,
+                        atol=1e-12, tol=1e-8, n_points=401)
+    s = orbit_sensitivities(model, po, ["mu", "omega", ("mu", "omega")], ["x"])
+    assert s.amplitude["x"] == pytest.approx(2 * math.sqrt(mu), rel=1e-7)
+    assert s.d_amplitude["x"]["mu"] == pytest.approx(1 / math.sqrt(mu), rel=1e-5)
+    assert abs(s.d_amplitude["x"]["omega"]) < 1e-6
+    assert s.d_period["omega"] == pytest.approx(-2 * math.pi / omega**2, rel=1e-5)
+    assert abs(s.d_period["mu"]) < 1e-6
+    # a group scales both by one factor, per unit of its first member (mu):
+    # d/d(eps) / mu = (mu dT/dmu + omega dT/domega) / mu = -2 pi / (omega mu)
+    assert s.d_period["mu + omega"] == pytest.approx(-2 * math.pi / (omega * mu), rel=1e-5)
+    df = s.to_pandas()
+    assert df.loc["omega", "rel d(period)"] == pytest.approx(-1.0, rel=1e-5)
+    assert df.loc["mu", "rel d(amplitude x)"] == pytest.approx(0.5, rel=1e-5)
+
+
+def test_orbit_sensitivities_errors(vdp):
+    from acausal.analysis import orbit_sensitivities
+
+    po = periodic_orbit(vdp, 6.5)
+    with pytest.raises(ParameterError, match="muu"):
+        orbit_sensitivities(vdp, po, ["muu"])
+    with pytest.raises(UnknownNameError, match="xx"):
+        orbit_sensitivities(vdp, po, ["mu"], ["xx"])
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs a C compiler")
+def test_codegen_newton_picard_and_no_exact_sensitivities(vdp):
+    """``codegen=True`` (the model functions as compiled C) integrates the return map to the
+    published period; the compiled oracle has no derivatives, so exact shooting asks for
+    central differences or Newton-Picard by name."""
+    po = periodic_orbit(vdp, 6.5, {"x": 1.5, "y": 0.5}, method="newton_picard",
+                        section=("x", 0.0), rtol=1e-10, atol=1e-12, tol=1e-8, codegen=True)
+    assert po.period == pytest.approx(VDP_PERIOD_MU1, abs=1e-8)
+    assert po.stats["codegen"] is True
+    with pytest.raises(OptionError, match="codegen=True has no exact sensitivities"):
+        periodic_orbit(vdp, 6.5, codegen=True)
+    fd = periodic_orbit(vdp, 6.5, rtol=1e-10, atol=1e-12, tol=1e-8, codegen=True,
+                        jacobian="central_differences")
+    assert fd.period == pytest.approx(VDP_PERIOD_MU1, abs=1e-8)

@@ -190,6 +190,27 @@ def test_process_pool_retries_the_points_of_a_killed_worker(tmp_path):
         assert v == pytest.approx(expected_final(R, C), abs=1e-5)
 
 
+def test_pool_workers_load_the_c_library_the_sweep_built_once(tmp_path, monkeypatch):
+    """codegen=True on a pool of 2 workers with an empty cache: the C code is compiled
+    once, in the calling process, and no worker compiles (the counters of each point's
+    process, summed in df.attrs["builds"]); each worker builds the functions and the
+    integrator once, not per point."""
+    from acausal.solvers.counters import BUILD_COUNTS
+
+    monkeypatch.setenv("ACAUSAL_CACHE_DIR", str(tmp_path))
+    compiles = BUILD_COUNTS["compile"]
+    grid = {"R": [1.0, 2.0, 3.0], "C": [0.25, 0.5]}
+    df = sweep(ex.rc_circuit(), grid, final_voltage, 1.0, progress=False, codegen=True)
+    assert (df["status"] == "ok").all(), df
+    for (R, C), v in df["final_voltage"].items():
+        assert v == pytest.approx(expected_final(R, C), abs=1e-5)
+    assert BUILD_COUNTS["compile"] - compiles >= 1  # built here, into tmp_path
+    assert list(tmp_path.glob("acausal_dae_oracle_*.so"))
+    builds = df.attrs["builds"]
+    assert builds.get("compile", 0) == 0, builds
+    assert 1 <= builds.get("functions", 0) <= 2 and 1 <= builds.get("integrator", 0) <= 2
+
+
 @pytest.fixture(scope="module")
 def dask_client():
     distributed = pytest.importorskip("distributed")

@@ -9,6 +9,9 @@ measured output; their Jacobian is the forward sensitivities of
 ``scipy.optimize.least_squares`` (trust-region reflective, with the parameters' bounds)
 gets exact derivatives from one integration with sensitivities, where finite differences
 of ``simulate()`` drown in the integrator's error (the start guess stays where it is).
+``method="multiple_shooting"`` splits the record into segments whose start states are extra
+unknowns (:mod:`acausal.analysis.multiple_shooting`); ``inputs=`` names data columns that
+drive top-level inputs of the model (:mod:`acausal.analysis.estimation_inputs`).
 
 Statistics at the optimum, the usual linearized theory: with ``J`` the weighted residual
 Jacobian, ``F = J^T J`` the Fisher information, ``s^2 = sum r^2 / (N - n)`` the residual
@@ -58,7 +61,7 @@ if TYPE_CHECKING:
 
 __all__ = ["estimate", "EstimationResult", "ESTIMATION_METHODS"]
 
-ESTIMATION_METHODS = ("single_shooting",)
+ESTIMATION_METHODS = ("single_shooting", "multiple_shooting")
 
 
 @dataclass
@@ -93,6 +96,13 @@ class EstimationResult:
     nfev, njev : int
         Residual and Jacobian evaluations (each one integration).
     wall_time : float
+    method : str
+        ``"single_shooting"`` or ``"multiple_shooting"``.
+    shooting : dict
+        Multiple shooting only (else empty): ``segments``, ``segment_starts``, ``nfev``,
+        ``njev``, ``success``, ``message`` and ``largest_defect`` (the largest continuity
+        defect in nominal units) of the multiple-shooting stage, and ``parameters``, where
+        it ended; ``nfev``/``njev`` of the result count the single-shooting polish.
     """
 
     names: list[str]
@@ -111,6 +121,8 @@ class EstimationResult:
     nfev: int
     njev: int
     wall_time: float
+    method: str = "single_shooting"
+    shooting: dict[str, Any] = field(default_factory=dict)
     _fit: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def confidence_intervals(self, level: float = 0.95) -> dict[str, tuple[float, float]]:
@@ -144,9 +156,12 @@ class EstimationResult:
 
         fit = self._fit
         data, outputs = fit["data"], fit["outputs"]
-        res = simulate(fit["problem"], float(fit["time"][-1]), params=fit["params"],
+        extra = ({"inputs": fit["inputs"], "input_interpolation": fit["input_interpolation"]}
+                 if "inputs" in fit else {})
+        params = {k: v for k, v in fit["params"].items() if k not in fit.get("inputs", {})}
+        res = simulate(fit["problem"], float(fit["time"][-1]), params=params,
                        start_time=float(fit["time"][0]), n_points=n_points,
-                       rtol=fit["rtol"], atol=fit["atol"])
+                       rtol=fit["rtol"], atol=fit["atol"], **extra)
         _, grid = plt.subplots(len(outputs), 1, sharex=True, squeeze=False,
                                figsize=(6.4, 1.0 + 2.4 * len(outputs)))
         axes = list(grid[:, 0])
@@ -160,8 +175,11 @@ class EstimationResult:
         return axes
 
     def __str__(self) -> str:
+        stage = (f"multiple shooting, {self.shooting['segments']} segments: "
+                 f"{self.shooting['nfev']} evaluations, then "
+                 if self.shooting else "")
         lines = [f"estimate ({'converged' if self.success else 'NOT converged'}: "
-                 f"{self.message}; {self.nfev} evaluations, {self.n_data} samples, "
+                 f"{self.message}; {stage}{self.nfev} evaluations, {self.n_data} samples, "
                  f"weighted residual s = {np.sqrt(self.residual_variance):.4g})"]
         for n in self.names:
             lines.append(f"  {n} = {self.estimates[n]:.6g} +/- {self.standard_errors[n]:.3g}")
@@ -201,7 +219,8 @@ def _parse_parameters(problem: DAEProblem, parameters: Mapping[str, Sequence[flo
 
 
 def _parse_data(problem: DAEProblem, data: Any, outputs: Sequence[str] | str | None,
-                weights: Mapping[str, Any] | None, start_time: float | None
+                weights: Mapping[str, Any] | None, start_time: float | None,
+                inputs: Sequence[str] = ()
                 ) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
     """Outputs, the integration times, the measured matrix (samples x outputs), the
     weights' square roots, the mask of used samples, and the row of the first sample."""
@@ -210,9 +229,18 @@ def _parse_data(problem: DAEProblem, data: Any, outputs: Sequence[str] | str | N
         raise OptionError(f"estimate: data must be a pandas DataFrame indexed by time, got "
                           f"{type(data).__name__}")
     columns = [str(c) for c in data.columns]
+    missing = [i for i in inputs if i not in columns]
+    if missing:
+        raise OptionError(f"estimate: the data have no column for the input(s) "
+                          f"{', '.join(repr(m) for m in missing)} (columns: "
+                          f"{', '.join(columns) or '-'})")
     if outputs is None:
-        outputs = columns
+        outputs = [c for c in columns if c not in inputs]
     outputs = check_outputs(problem, outputs, "measured output")
+    both = [o for o in outputs if o in inputs]
+    if both:
+        raise OptionError(f"estimate: {', '.join(repr(b) for b in both)} given both as a "
+                          "measured output and as an input")
     missing = [o for o in outputs if o not in columns]
     if missing:
         raise OptionError(f"estimate: the data have no column for the output(s) "
@@ -252,7 +280,10 @@ def _parse_data(problem: DAEProblem, data: Any, outputs: Sequence[str] | str | N
 def estimate(model: Any, data: pd.DataFrame, parameters: Mapping[str, Sequence[float]],
              outputs: Sequence[str] | str | None = None,
              weights: Mapping[str, Any] | None = None, method: str = "single_shooting", *,
-             start_time: float | None = None, solver: str = "idas",
+             segments: int | Sequence[float] = 10, continuity_weight: float = 100.0,
+             polish: bool = True, inputs: Sequence[str] | str = (),
+             input_interpolation: str = "linear", start_time: float | None = None,
+             solver: str = "idas",
              params: Mapping[str, float] | None = None, rtol: float = 1e-8,
              atol: float = 1e-10, max_nfev: int = 100, identifiability_tol: float = 1e-8,
              least_squares_options: Mapping[str, Any] | None = None,
@@ -275,8 +306,27 @@ def estimate(model: Any, data: pd.DataFrame, parameters: Mapping[str, Sequence[f
         over the variance of the output's samples, so that each output counts equally
         whatever its unit (for one output this does not change the estimates or the
         standard errors).
-    method : {"single_shooting"}
-        One simulation from the start per iterate ("multiple_shooting" is not built yet).
+    method : {"single_shooting", "multiple_shooting"}
+        ``"single_shooting"``: one simulation from the start per iterate.
+        ``"multiple_shooting"``: the record split into `segments` whose start states are
+        extra unknowns, with weighted continuity residuals
+        (:mod:`acausal.analysis.multiple_shooting`); more robust from a poor guess.
+    segments : int or list of float
+        Multiple shooting: the number of segments (equal numbers of samples), or their
+        start times (rounded to sample times).
+    continuity_weight : float
+        Multiple shooting: weight of the continuity residuals relative to the data (see
+        :mod:`acausal.analysis.multiple_shooting`).
+    polish : bool
+        Multiple shooting: continue by single shooting from where multiple shooting ended
+        (closes the continuity defects exactly). The statistics are always those of the
+        continuous (single-shooting) trajectory at the estimates.
+    inputs : list of str
+        Columns of `data` that are measured inputs: top-level inputs of the model
+        (``"u.u"``), driven by those samples as ``simulate(inputs=...)`` is (not fitted;
+        single shooting only). The other columns are the measured outputs.
+    input_interpolation : {"linear", "hold", "cubic"}
+        How the input samples are interpolated (:mod:`acausal.solvers.simulation.inputs`).
     start_time : float, optional
         Start of the experiment (default the first sample time); the initial state is the
         model's initialization there.
@@ -319,14 +369,22 @@ def estimate(model: Any, data: pd.DataFrame, parameters: Mapping[str, Sequence[f
     t_call = _time.perf_counter()
     problem = as_problem(model)
     _check_hybrid(problem, "estimate")
-    if method != "single_shooting":
-        extra = (" (multiple shooting is not built yet)" if method == "multiple_shooting"
-                 else "")
-        raise OptionError(f"estimate: unknown method {method!r}{extra}; one of "
+    if method not in ESTIMATION_METHODS:
+        raise OptionError(f"estimate: unknown method {method!r}; one of "
                           f"{', '.join(ESTIMATION_METHODS)}")
     names, guess, lower, upper = _parse_parameters(problem, parameters)
+    inputs = [inputs] if isinstance(inputs, str) else list(inputs)
     outputs, times, Y, sqw, mask, first = _parse_data(problem, data, outputs, weights,
-                                                      start_time)
+                                                      start_time, inputs)
+    driven = None
+    if inputs:
+        if method != "single_shooting":
+            raise OptionError("estimate: measured inputs are supported with "
+                              "method='single_shooting' only")
+        from acausal.analysis.estimation_inputs import DrivenTrajectory
+
+        driven = DrivenTrajectory(problem, data, inputs, input_interpolation, params,
+                                  times)
     p_index = check_parameters(problem, names)
     p_base = problem.parameter_vector(params)
     Sp = np.zeros((problem.n_p, len(names)))
@@ -343,11 +401,17 @@ def estimate(model: Any, data: pd.DataFrame, parameters: Mapping[str, Sequence[f
         p = p_base.copy()
         p[p_index] = theta
         problem.check_structure(p, "estimate")
-        X, Z, SX, SZ, _ = trajectory_sensitivities(
-            problem, times, p, p_index, (), solver=solver, rtol=rtol, atol=atol,
-            warn_assumed=counts["runs"] == 0)
+        if driven is None:
+            X, Z, SX, SZ, _ = trajectory_sensitivities(
+                problem, times, p, p_index, (), solver=solver, rtol=rtol, atol=atol,
+                warn_assumed=counts["runs"] == 0)
+            p_out = p
+        else:
+            X, Z, SX, SZ, p_out = driven.sensitivities(
+                p, p_index, solver=solver, rtol=rtol, atol=atol,
+                warn_assumed=counts["runs"] == 0)
         counts["runs"] += 1
-        values, jac = output_sensitivities(problem, outputs, times, X, Z, p, SX, SZ, Sp)
+        values, jac = output_sensitivities(problem, outputs, times, X, Z, p_out, SX, SZ, Sp)
         values, jac = values[first:], jac[first:]
         res = ((values - np.nan_to_num(Y)) * sqw)[mask]
         J = (jac * sqw[:, :, None])[mask]
@@ -371,18 +435,58 @@ def estimate(model: Any, data: pd.DataFrame, parameters: Mapping[str, Sequence[f
 
     options = {"xtol": 1e-10, "ftol": 1e-10, "gtol": 1e-10, "x_scale": "jac"}
     options.update(least_squares_options or {})
-    sol = least_squares(fun, guess, jac=jac, bounds=(lower, upper), method="trf",
-                        max_nfev=max_nfev, **options)
-    theta = sol.x
+    shooting: dict[str, Any] = {}
+    start = guess
+    if method == "multiple_shooting":
+        from acausal.analysis.multiple_shooting import (
+            MultipleShootingFit,
+            fit_multiple_shooting,
+            segment_layout,
+        )
+
+        layout = segment_layout(times, segments, problem.n_x)
+        ms = MultipleShootingFit(
+            problem, p_base, p_index, outputs, times, Y, sqw, mask, first, layout,
+            float(continuity_weight), solver, rtol, atol,
+            progress=(lambda text: print(f"estimate (multiple shooting): {text}"))
+            if verbose else None)
+        _, shooting = fit_multiple_shooting(ms, guess, lower, upper, max_nfev, options)
+        start = np.clip(shooting["parameters"], lower, upper)
+        counts["runs"] = 1  # the assumed-start warning was given by the first segment
+    if method == "single_shooting" or polish:
+        sol = least_squares(fun, start, jac=jac, bounds=(lower, upper), method="trf",
+                            max_nfev=max_nfev, **options)
+        theta = sol.x
+    else:
+        theta = start
+        sol = _Unpolished(shooting)
     res, J, values = evaluate(theta)
-    return _statistics(problem, names, theta, res, J, sol, outputs, data, times, values - Y,
-                       p_base, p_index, identifiability_tol, rtol, atol, t_call)
+    result = _statistics(problem, names, theta, res, J, sol, outputs, data, times,
+                         values - Y, p_base, p_index, identifiability_tol, rtol, atol, t_call,
+                         method, shooting)
+    if driven is not None:
+        result._fit["inputs"] = driven.simulate_inputs()
+        result._fit["input_interpolation"] = input_interpolation
+    return result
+
+
+class _Unpolished:
+    """What ``_statistics`` reads of a scipy result, for a multiple-shooting fit that is
+    not polished: the multiple-shooting stage's success and message, no evaluation."""
+
+    def __init__(self, shooting: Mapping[str, Any]) -> None:
+        self.success = shooting.get("success", False)
+        self.message = shooting.get("message", "")
+        self.nfev = 0
+        self.njev = 0
 
 
 def _statistics(problem: DAEProblem, names: list[str], theta: np.ndarray, res: np.ndarray,
                 J: np.ndarray, sol: Any, outputs: list[str], data: Any, times: np.ndarray,
                 resid: np.ndarray, p_base: np.ndarray, p_index: list[int],
-                tol: float, rtol: float, atol: float, t_call: float) -> EstimationResult:
+                tol: float, rtol: float, atol: float, t_call: float,
+                method: str = "single_shooting", shooting: dict[str, Any] | None = None
+                ) -> EstimationResult:
     """Covariance, correlation and identifiability at the optimum (module docstring)."""
     pd = optional_import("pandas", "data", "estimate()")
     n, N = len(names), int(res.size)
@@ -437,7 +541,8 @@ def _statistics(problem: DAEProblem, names: list[str], theta: np.ndarray, res: n
         correlation=corr, information=F, residual_variance=s2, residuals=residuals,
         not_identifiable=not_ident, cost=0.5 * float(res @ res), n_data=N,
         success=bool(sol.success), message=str(sol.message), nfev=int(sol.nfev),
-        njev=int(sol.njev or 0), wall_time=_time.perf_counter() - t_call,
+        njev=int(sol.njev or 0), wall_time=_time.perf_counter() - t_call, method=method,
+        shooting=dict(shooting or {}),
         _fit={"problem": problem, "data": data, "outputs": outputs, "time": times,
               "params": problem.parameter_dict(p_est), "rtol": rtol, "atol": atol})
 

@@ -19,7 +19,6 @@ Unknowns and conditions (``m`` segments; single shooting is ``m = 1``):
 Everything is measured in the states' ``nominal`` units (``x / x_nominal``), like the
 integrators' absolute tolerances, so that pressures of 1e5 Pa and bristle deflections of
 1e-5 m count alike. The Newton steps are damped (halved until the residual decreases).
-
 At the solution, the Floquet multipliers are the eigenvalues of
 ``M = M_{m-1} ... M_1 M_0``. One of them is 1 (the "trivial" multiplier: a shift along the
 orbit is again a periodic solution); the cycle is stable when all the others lie inside the
@@ -27,8 +26,8 @@ unit circle. Only the states are periodic conditions: the algebraic variables (t
 follow from them, and every model variable is evaluated along the orbit by the returned
 :class:`~acausal.solvers.Result`.
 
-Hybrid models (events) are not supported: the monodromy matrix jumps at events by the
-saltation matrices, which the integrator alone does not give.
+``method="newton_picard"`` (:mod:`.newton_picard`): the return map, for large attracting
+cycles. No hybrid models (the monodromy matrix jumps at events by saltation matrices).
 """
 
 from __future__ import annotations
@@ -42,6 +41,7 @@ from typing import TYPE_CHECKING, Any
 import casadi as ca
 import numpy as np
 
+from acausal.analysis.newton_picard import NewtonPicardFailure, ReturnMap, newton_picard
 from acausal.analysis.sensitivities import SENSITIVITY_SOLVERS, _check_hybrid, as_problem
 from acausal.errors import (
     OptionError,
@@ -64,8 +64,8 @@ if TYPE_CHECKING:
 __all__ = ["periodic_orbit", "PeriodicOrbit", "ORBIT_METHODS", "DEFAULT_SEGMENTS",
            "JACOBIAN_METHODS"]
 
-#: The shooting methods.
-ORBIT_METHODS = ("shooting", "multiple_shooting")
+#: Shooting on the flow, Newton-Picard on the return map (:mod:`.newton_picard`).
+ORBIT_METHODS = ("shooting", "multiple_shooting", "newton_picard")
 
 #: IDAS's ``first_time`` (where IDACalcIC aims) in the segments' normalized time.
 IDAS_FIRST_TIME = 1e-3
@@ -298,10 +298,27 @@ class _Flow:
         if key not in cache:
             if len(cache) > 8:
                 cache.clear()
-            cache[key] = self._build()
-        self.value_fn, self.jac_fn = cache[key]
+            cache[key] = list(self._build())
+        self._entry = cache[key]
+        self.value_fn = self._entry[0]
 
-    def _build(self) -> tuple[ca.Function, ca.Function]:
+    @property
+    def jac_fn(self) -> ca.Function:
+        """The flow with its forward sensitivities, built on first use (a C build of the
+        model, ``codegen=True``, has no derivatives of its own: OptionError)."""
+        if self._entry[1] is None:
+            try:
+                self._entry[1] = self._entry[2]()
+            except RuntimeError as err:
+                if "has_derivative" not in str(err) and "Derivatives cannot" not in str(err):
+                    raise
+                raise OptionError(
+                    f"periodic_orbit of {self.fns.problem.name}: codegen=True has no exact "
+                    "sensitivities; use jacobian='central_differences' or "
+                    "method='newton_picard'") from None
+        return self._entry[1]
+
+    def _build(self) -> tuple[ca.Function, None, Any]:
         fns, solver = self.fns, self.solver
         P = fns.problem
         nx, nz = fns.nx, fns.nz
@@ -325,9 +342,8 @@ class _Flow:
             x = res["xf"] * scale
             z = fns.z_solver(z, 0.0, x, pm) if torn_ode else (res["zf"] if nz else z)
         value = ca.Function("acausal_orbit_flow", [x0, h, pm, zg], [x, z])
-        jac = ca.Function("acausal_orbit_flow_jac", [x0, h, pm, zg],
-                          [x, z, ca.jtimes(x, x0, ca.DM.eye(nx))])
-        return value, jac
+        return value, None, lambda: ca.Function(
+            "acausal_orbit_flow_jac", [x0, h, pm, zg], [x, z, ca.jtimes(x, x0, ca.DM.eye(nx))])
 
     def __call__(self, x: np.ndarray, h: float, zg: np.ndarray, jacobian: bool
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -477,6 +493,62 @@ def _line_search(flow: _Flow, sec: _Section, it: _Iterate, du: np.ndarray
     return None
 
 
+def _orbit_result(flow: _Flow, it: _Iterate, n_points: int) -> Result:
+    """The model's variables over one period from the iterate's start."""
+    fns, P = flow.fns, flow.fns.problem
+    t, Xt = _trajectory(flow, it, n_points)
+    Z = fns.z_trajectory(t, Xt, flow.p, it.Zg[0]) if P.n_z else None
+    stats = {"solver": flow.solver, "rtol": flow.opts["reltol"], "atol": flow.opts["abstol"]}
+    return Result(P, fns, t, Xt, Z, flow.p, stats=stats)
+
+
+def _newton_picard_orbit(flow: _Flow, sec: _Section, xs: np.ndarray, zs: np.ndarray,
+                         T: float, tol: float, max_iter: int, n_points: int,
+                         fd_step: float, n_subspace: int, progress: bool, t_call: float
+                         ) -> PeriodicOrbit:
+    """``method="newton_picard"``: the fixed point of the return map to `sec`."""
+    P = flow.fns.problem
+    rmap = ReturnMap(flow, sec, T, zs)
+
+    def show(k: int, res: float, period: float, kind: str) -> None:
+        print(f"periodic_orbit {P.name}: iteration {k} ({kind}): residual {res:.3e}, "
+              f"period {period:.10g}", flush=True)
+    try:
+        # onto the section first: the first upward crossing from the start, at any time
+        rmap.min_fraction, u0 = 0.0, rmap(xs / flow.scale).u
+        rmap.min_fraction, rmap.T = 0.4, T
+        sol = newton_picard(rmap, u0, n_subspace=n_subspace, tol=tol,
+                            max_iter=max_iter, fd_step=fd_step,
+                            progress=show if progress else None)
+    except (NewtonPicardFailure, ValueError, RuntimeError) as err:
+        res, per = getattr(err, "residual", float("nan")), getattr(err, "T", rmap.T)
+        raise OrbitError(
+            f"periodic_orbit of {P.name} (newton_picard, section {sec.text}): {err} "
+            f"(residual {res:.3g} in nominal units, period {per:.6g}). Start from a point "
+            "on the attractor (the last point of a simulation past the transient) with the "
+            "period measured there, and a section that the cycle crosses once per period",
+            residual=res, period=per, iterations=getattr(err, "iterations", 0),
+            solver=flow.solver) from None
+    x0, s, z0 = sol.u * flow.scale, flow.scale, np.asarray(sol.extra, float)
+    if float(np.max(np.abs(flow.rhs(x0, z0) / s))) * sol.T <= tol:
+        raise OrbitError(f"periodic_orbit of {P.name}: converged to an equilibrium",
+                         residual=sol.residual, period=sol.T, iterations=sol.iterations)
+    mu = np.concatenate([[1.0 + 0j], sol.ritz.astype(complex)])
+    it = _Iterate([x0], [z0], sol.T, np.zeros(0), [x0], [z0])
+    return PeriodicOrbit(
+        orbit=_orbit_result(flow, it, n_points), period=sol.T,
+        floquet_multipliers=mu[np.argsort(-np.abs(mu), kind="stable")],
+        trivial_multiplier=1.0 + 0j, stable=bool(np.all(np.abs(sol.ritz) < 1.0)),
+        monodromy=(sol.V @ sol.S @ sol.V.T) * s[:, None] / s[None, :],
+        x0=dict(zip(P.x_names, map(float, x0))), iterations=sol.iterations,
+        residual=sol.residual, history=sol.history, method="newton_picard", n_segments=1,
+        section=sec.text + " (crossed upwards)", wall_time=_time.perf_counter() - t_call,
+        stats={"solver": flow.solver, "rtol": flow.opts["reltol"],
+               "atol": flow.opts["abstol"], "tol": tol, "returns": sol.returns,
+               "integrator_calls": rmap.integrations, "steps": sol.steps,
+               "n_subspace": sol.V.shape[1], "codegen": flow.fns.codegen})
+
+
 # ---------------------------------------------------------------------- the entry point
 def periodic_orbit(model: Any, period_guess: float, start: Any = None, *,
                    params: Mapping[str, float] | None = None, section: Any = None,
@@ -486,7 +558,8 @@ def periodic_orbit(model: Any, period_guess: float, start: Any = None, *,
                    reuse_jacobian: bool = False, jacobian: str = "exact",
                    fd_step: float = 1e-4,
                    solver_options: Mapping[str, Any] | None = None,
-                   progress: bool = False) -> PeriodicOrbit:
+                   progress: bool = False, codegen: bool = False,
+                   n_subspace: int = 4) -> PeriodicOrbit:
     """Find a periodic orbit ``x(T) = x(0)`` by Newton's method on the start state and the
     period, with exact derivatives of the integrator.
 
@@ -507,10 +580,17 @@ def periodic_orbit(model: Any, period_guess: float, start: Any = None, *,
         The Poincaré section fixing the phase: ``("x", 0.0)`` is the hyperplane
         ``x = 0`` of a state. Default: the hyperplane through the start point normal to the
         vector field there.
-    method : {"shooting", "multiple_shooting"}
+    method : {"shooting", "multiple_shooting", "newton_picard"}
         Single shooting (one integration over the period) or multiple shooting
         (`n_segments` integrations, each from its own start, joined by continuity
-        conditions; for stiff or unstable cycles).
+        conditions; for stiff or unstable cycles); or Newton-Picard on the return map to
+        the section, crossed upwards (a state increasing through its value; the default
+        hyperplane in the direction of the flow): plain returns contract the stable
+        directions, Newton works in the `n_subspace` dominant ones found by subspace
+        iteration with directional derivatives by forward differences of step `fd_step`
+        (for large attracting cycles; see :mod:`acausal.analysis.newton_picard`). Its
+        ``floquet_multipliers`` are the trivial 1 and the `n_subspace` dominant ones
+        (Ritz values), its ``monodromy`` the return map's Jacobian in that subspace.
     n_segments : int, optional
         Segments of multiple shooting (default :data:`DEFAULT_SEGMENTS`).
     solver : {"idas", "cvodes"}
@@ -535,11 +615,17 @@ def periodic_orbit(model: Any, period_guess: float, start: Any = None, *,
         ``rtol / fd_step``), for large models whose forward sensitivities cost far more
         per direction than an integration (tighten `rtol` with it).
     fd_step : float
-        The relative step of ``jacobian="central_differences"``.
+        The relative step of ``jacobian="central_differences"`` and of Newton-Picard's
+        differences (in nominal units).
     solver_options : dict, optional
         Options of the CasADi integrator.
     progress : bool
         Print the residual and period at each iteration.
+    codegen : bool
+        Integrate with the model functions generated as C and compiled (as
+        ``simulate(codegen=True)``; the first build takes a minute on a large model).
+    n_subspace : int
+        Newton-Picard's subspace dimension.
 
     Returns
     -------
@@ -572,7 +658,7 @@ def periodic_orbit(model: Any, period_guess: float, start: Any = None, *,
             hint = f"; {did_you_mean(close)}" if close else ""
             raise OptionError(f"periodic_orbit: unknown {what} {value!r}{hint} (one of "
                               f"{', '.join(allowed)})")
-    if method == "shooting":
+    if method != "multiple_shooting":
         if n_segments not in (None, 1):
             raise OptionError("periodic_orbit: n_segments needs method='multiple_shooting'")
         m = 1
@@ -590,7 +676,7 @@ def periodic_orbit(model: Any, period_guess: float, start: Any = None, *,
         p = P.parameter_vector(params)
     P.check_structure(p, "periodic_orbit")
     _check_autonomous(P, p)
-    fns = get_functions(P)
+    fns = get_functions(P, codegen=bool(codegen))
     xs, zs = _start_point(P, fns, start, p)
     opts = casadi_options(solver, rtol, atol, None, None, None, 1.0)
     if solver == "idas":
@@ -604,6 +690,16 @@ def periodic_orbit(model: Any, period_guess: float, start: Any = None, *,
     flow = _Flow(fns, solver, opts, p, m,
                  None if jacobian == "exact" else float(fd_step))
     sec = _Section(P, section, xs, flow.rhs(xs, zs), flow.scale)
+    call = dict(section=section, method=method, n_segments=n_segments, solver=solver,
+                rtol=rtol, atol=atol, tol=tol, max_iter=max_iter, n_points=n_points,
+                reuse_jacobian=reuse_jacobian, jacobian=jacobian, fd_step=fd_step,
+                solver_options=dict(solver_options or {}), codegen=bool(codegen),
+                n_subspace=n_subspace)  # the options, for orbit_sensitivities
+    if method == "newton_picard":
+        po = _newton_picard_orbit(flow, sec, xs, zs, T, tol, max_iter, n_points, fd_step,
+                                  n_subspace, progress, t_call)
+        po.stats["options"] = call
+        return po
 
     # start states of the segments: one integration from the start over the guess
     X, Zg = [xs], [zs]
@@ -693,17 +789,12 @@ def periodic_orbit(model: Any, period_guess: float, start: Any = None, *,
     trivial_k = int(np.argmin(np.abs(mu - 1.0)))
     others = np.delete(mu, trivial_k)
     stable = bool(np.all(np.abs(others) < 1.0))
-    t, Xt = _trajectory(flow, it, n_points)
-    Z = None
-    if P.n_z:
-        Z = fns.z_trajectory(t, Xt, p, it.Zg[0])
-    orbit = Result(P, fns, t, Xt, Z, p, stats={"solver": solver, "rtol": rtol, "atol": atol})
     return PeriodicOrbit(
-        orbit=orbit, period=float(it.T), floquet_multipliers=mu,
+        orbit=_orbit_result(flow, it, n_points), period=float(it.T), floquet_multipliers=mu,
         trivial_multiplier=complex(mu[trivial_k]), stable=stable, monodromy=M,
         x0=dict(zip(P.x_names, map(float, it.X[0]))), iterations=k - 1,
         residual=it.norm, history=history, method=method, n_segments=m,
         section=sec.text, wall_time=_time.perf_counter() - t_call,
         stats={"solver": solver, "rtol": rtol, "atol": atol, "tol": tol,
                "integrator_calls": flow.calls, "jacobian_evaluations": jac_evals,
-               "jacobian": jacobian})
+               "jacobian": jacobian, "options": call})

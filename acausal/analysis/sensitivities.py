@@ -55,7 +55,7 @@ if TYPE_CHECKING:
     from acausal.solvers.problem_functions import ProblemFunctions
 
 __all__ = ["sensitivities", "SensitivityResult", "as_problem", "sensitivity_name",
-           "SENSITIVITY_SOLVERS"]
+           "integrate_sensitivities", "consistent_start", "SENSITIVITY_SOLVERS"]
 
 #: The integrators whose forward sensitivities are used.
 SENSITIVITY_SOLVERS = ("idas", "cvodes")
@@ -348,7 +348,6 @@ def trajectory_sensitivities(problem: DAEProblem, time: np.ndarray, p: np.ndarra
     nth)`` and the number of integrator calls; the directions are the parameters
     ``p_index``, then the start values `initial` (see the module docstring)."""
     P = problem
-    fns = get_functions(P)
     t0 = float(time[0])
     x0, z0, info = initialize(P, p, t0, full_output=True, warn_assumed=False)
     if warn_assumed and info.assumed_fixed:
@@ -361,6 +360,25 @@ def trajectory_sensitivities(problem: DAEProblem, time: np.ndarray, p: np.ndarra
     Sp = np.zeros((P.n_p, nth))
     for j, k in enumerate(p_index):
         Sp[k, j] = 1.0
+    return integrate_sensitivities(P, time, p, x0, z0, Sx0, Sz0, Sp, solver=solver,
+                                   rtol=rtol, atol=atol, max_step=max_step,
+                                   solver_options=solver_options)
+
+
+def integrate_sensitivities(problem: DAEProblem, time: np.ndarray, p: np.ndarray,
+                            x0: np.ndarray, z0: np.ndarray, Sx0: np.ndarray, Sz0: np.ndarray,
+                            Sp: np.ndarray, *, solver: str = "idas", rtol: float = 1e-8,
+                            atol: float = 1e-10, max_step: float | None = None,
+                            solver_options: Mapping[str, Any] | None = None
+                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]:
+    """Integrate from the consistent point ``(x0, z0)`` at ``time[0]`` with the seeds
+    ``dx0/dtheta = Sx0``, ``dz0/dtheta = Sz0``, ``dp/dtheta = Sp``: the states and algebraic
+    variables at `time` and their sensitivities, as :func:`trajectory_sensitivities` returns
+    them. The directions ``theta`` are whatever the seeds say: parameters, start states of a
+    shooting segment (``Sx0`` an identity block), or both."""
+    P = problem
+    fns = get_functions(P)
+    nth = Sp.shape[1]
     N = len(time)
     X, Z = np.empty((N, P.n_x)), np.empty((N, P.n_z))
     SX, SZ = np.zeros((N, P.n_x, nth)), np.zeros((N, P.n_z, nth))
@@ -411,6 +429,21 @@ def trajectory_sensitivities(problem: DAEProblem, time: np.ndarray, p: np.ndarra
     return X, Z, SX, SZ, calls
 
 
+def consistent_start(problem: DAEProblem, t: float, x: np.ndarray, p: np.ndarray,
+                     Sx: np.ndarray, Sp: np.ndarray, z_guess: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """The algebraic variables consistent with the state `x` at `t` (Newton from
+    `z_guess`, default the start values) and their seeds ``dz/dtheta`` for the state and
+    parameter seeds `Sx`, `Sp`: the start of a shooting segment whose state is free."""
+    P = problem
+    if not P.n_z:
+        return np.zeros(0), np.zeros((0, Sp.shape[1]))
+    fns = get_functions(P)
+    guess = P.z_start if z_guess is None else z_guess
+    z = _z_at(fns, float(t), x, p, np.asarray(guess, float))
+    return z, _dz(fns, float(t), x, z, p, Sx, Sp)
+
+
 def _z_at(fns: ProblemFunctions, t: float, x: np.ndarray, p: np.ndarray,
           guess: np.ndarray) -> np.ndarray:
     with np.errstate(all="ignore"):
@@ -441,7 +474,8 @@ def output_sensitivities(problem: DAEProblem, outputs: Sequence[str], time: np.n
                          X: np.ndarray, Z: np.ndarray, p: np.ndarray, SX: np.ndarray,
                          SZ: np.ndarray, Sp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The outputs' values ``(N, n_out)`` and sensitivities ``(N, n_out, nth)`` by the chain
-    rule ``dy = y_x SX + y_z SZ + y_p S_p`` through ``problem.outputs``."""
+    rule ``dy = y_x SX + y_z SZ + y_p S_p`` through ``problem.outputs``; `p` is one
+    parameter vector, or one per time ``(N, n_p)`` (inputs given as data)."""
     P = problem
     N = len(time)
     cache = P._cache.setdefault("analysis_jacobians", {})
@@ -455,8 +489,9 @@ def output_sensitivities(problem: DAEProblem, outputs: Sequence[str], time: np.n
         if len(cache) > 32:
             cache.clear()
         cache[key] = fm
-    vals, yx, yz, yp = (np.asarray(m.full()) for m in fm(
-        time[None, :], X.T, Z.T, np.repeat(p.reshape(-1, 1), N, axis=1)))
+    p_cols = (np.asarray(p, float).T if np.ndim(p) == 2
+              else np.repeat(np.reshape(p, (-1, 1)), N, axis=1))
+    vals, yx, yz, yp = (np.asarray(m.full()) for m in fm(time[None, :], X.T, Z.T, p_cols))
     n_out = len(outputs)
     values = vals.T.reshape(N, n_out)
     yx = yx.reshape(n_out, N, P.n_x).transpose(1, 0, 2) if P.n_x else np.zeros((N, n_out, 0))

@@ -31,7 +31,12 @@ typedef struct {
     double *dd;   /* seeds and results of the directional derivatives */
     /* Co-Simulation */
     double rtol, h_next;
-    long cs_steps, cs_rejected, cs_rhs;   /* counters, logged by fmi2Terminate */
+    long cs_steps, cs_rejected, cs_rhs, cs_events;   /* counters, logged by fmi2Terminate */
+    /* Events (hybrid models): the next time event (INFINITY: none), the flags of one
+     * event-iteration step, the new discrete entries and states, terminate() fired */
+    double next_time;
+    double *flags, *ev_d, *ev_x, *ev_term, *ev_inst, *ev_zero;
+    int terminated;
     double *cs;   /* work vectors of the internal solver */
     int *cs_piv;
 } Comp;
@@ -42,6 +47,10 @@ int acfmu_lu(double *A, int n, int *piv);
 void acfmu_lu_solve(const double *A, int n, const int *piv, double *b);
 int acfmu_solve_z(Comp *c, double t, const double *x, double *z);
 int acfmu_rhs(Comp *c, double t, const double *x, double *zout, double *xdot);
+int acfmu_zero(Comp *c, double t, const double *x, const double *z, double *g);
+int acfmu_event(Comp *c, int time_event, int *x_changed, int *stop);
+int acfmu_start_event(Comp *c, int *stop);
+int acfmu_terminal_event(Comp *c);
 int acfmu_cs_alloc(Comp *c);
 void acfmu_cs_free(Comp *c);
 int acfmu_cs_step(Comp *c, double t_end);

@@ -3,14 +3,17 @@
 The FMU is built from the problem acausal already generates (:class:`~acausal.problem.
 DAEProblem`), in the ODE form the CVODES and scipy paths use: the torn blocks ``alg(z, t, x,
 p) = 0`` are solved inside the right-hand side, here by a Newton iteration in C on the
-CasADi-generated residual and its Jacobian. CasADi generates C for nine functions (one
+CasADi-generated residual and its Jacobian. CasADi generates C for ten functions (one
 ``acfmu_<name>.c`` each, compiled in parallel): the residual ``acfmu_alg`` and its
 Jacobian, the ODE right-hand side, every variable of the model (``acfmu_out``), the
 residual and Jacobian of acausal's initialization (:mod:`acausal.solvers.initialization`,
-square case), the Jacobians the Co-Simulation solver needs, and the forward derivatives of
-the residual and of every variable (``fmi2GetDirectionalDerivative``). A fixed C wrapper
-(``fmu_template.c``, ``acfmu_cs.c``) implements the fmi2 functions; ``acfmu_model.h``
-holds the model's sizes, start values and tables. They are compiled with the system C
+square case), the Jacobians the Co-Simulation solver needs, the forward derivatives of
+the residual and of every variable (``fmi2GetDirectionalDerivative``) and the discrete part
+of a hybrid model (``acfmu_ev``: zero crossings, one event-iteration step, time events).
+A fixed C wrapper implements the fmi2 functions: ``fmu_template.c`` (``fmu.c`` in the
+FMU), the Co-Simulation solver RODAS4 ``acfmu_cs.c``, the event iteration
+``acfmu_events.c`` and the FMU state ``acfmu_state.c``; ``acfmu_model.h`` holds the
+model's sizes, start values and tables. They are compiled with the system C
 compiler (``$CC`` or ``gcc``) into
 ``binaries/<platform>/<modelIdentifier>.so``; every C source, with the standard FMI 2.0
 headers taken from FMPy's package, is kept under ``sources/`` so the FMU can be rebuilt.
@@ -44,26 +47,41 @@ import numpy as np
 
 from acausal.errors import FMUExportError, OptionError, optional_import
 from acausal.fmi.model_description import FmuVariable, fmu_variables, model_description_xml
+from acausal.fmi.model_description3 import build_description_xml, model_description3_xml
 from acausal.problem import DAEProblem
 from acausal.solvers.initialization import _InitSystem, initialize
 
 __all__ = ["export_fmu", "fmi_headers"]
 
 _HERE = Path(__file__).resolve().parent
-_TEMPLATE_FILES = ("fmu_template.c", "acfmu_cs.c", "acfmu_internal.h")
+_TEMPLATE_FILES = ("fmu_template.c", "acfmu_cs.c", "acfmu_events.c", "acfmu_state.c",
+                   "acfmu_internal.h")
 _HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+_HEADERS3 = ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
 _KINDS = {"me": ("me",), "cs": ("cs",), "both": ("me", "cs")}
 
 
-def fmi_headers() -> Path:
-    """The folder of the standard FMI 2.0 headers in FMPy's package (``fmpy/c-code``)."""
+def fmi_headers(version: str = "2.0") -> Path:
+    """The folder of the standard FMI 2.0 (or, with ``version="3.0"``, also the FMI 3.0)
+    headers in FMPy's package (``fmpy/c-code``)."""
     fmpy = optional_import("fmpy", "fmi", "FMU export")
     folder = Path(fmpy.__file__).resolve().parent / "c-code"
-    missing = [h for h in _HEADERS if not (folder / h).is_file()]
+    wanted = _HEADERS + (_HEADERS3 if version == "3.0" else ())
+    missing = [h for h in wanted if not (folder / h).is_file()]
     if missing:
-        raise FMUExportError(f"the FMI 2.0 headers {missing} are not in FMPy's package "
+        raise FMUExportError(f"the FMI {version} headers {missing} are not in FMPy's package "
                              f"({folder}); reinstall fmpy")
     return folder
+
+
+def _fmi_version(fmi_version: Any) -> str:
+    """``"2.0"`` or ``"3.0"`` from the accepted spellings (2, "2", "2.0", 3, "3", "3.0")."""
+    text = str(fmi_version)
+    if text in ("2", "2.0"):
+        return "2.0"
+    if text in ("3", "3.0"):
+        return "3.0"
+    raise OptionError(f"fmi_version={fmi_version!r}: use '2.0' or '3.0'")
 
 
 def _platform() -> tuple[str, str]:
@@ -75,6 +93,17 @@ def _platform() -> tuple[str, str]:
         return f"darwin{bits}", ".dylib"
     raise FMUExportError(f"FMU export builds binaries on Linux and macOS; this is "
                          f"{sys.platform} ({platform.machine()})")
+
+
+def _platform3() -> tuple[str, str]:
+    """FMI 3.0 platform tuple (``<arch>-<os>``, ``x86_64-linux``) and library suffix."""
+    _, suffix = _platform()
+    machine = platform.machine().lower()
+    arch = {"amd64": "x86_64", "x86_64": "x86_64", "arm64": "aarch64",
+            "aarch64": "aarch64"}.get(machine, machine)
+    if sys.maxsize <= 2 ** 32 and arch == "x86_64":
+        arch = "x86"
+    return f"{arch}-{'linux' if sys.platform.startswith('linux') else 'darwin'}", suffix
 
 
 def _identifier(name: str) -> str:
@@ -139,6 +168,7 @@ def _functions(P: DAEProblem, init: _InitSystem, with_jac: bool) -> list[ca.Func
     else:
         jacs = [dense(ca.SX(a, b)) for a, b in ((nx, nx), (nx, nz), (nz, nx), (nx, 1), (nz, 1))]
     return [
+        _event_function(P),
         ca.Function("acfmu_alg", [z, t, x, p], [P.alg]),
         ca.Function("acfmu_alg_z", [z, t, x, p], [dense(ca.jacobian(P.alg, z))]),
         ca.Function("acfmu_ode", [t, x, z, p], [P.ode]),
@@ -151,6 +181,50 @@ def _functions(P: DAEProblem, init: _InitSystem, with_jac: bool) -> list[ca.Func
         ca.Function("acfmu_out_fwd", [t, x, z, p, dx, dz, dp],
                     [ca.jtimes(out_col, ca.vertcat(x, z, p), ca.vertcat(dx, dz, dp))]),
     ]
+
+
+def _event_function(P: DAEProblem) -> ca.Function:
+    """``acfmu_ev(t, x, z, p, flags) -> (zero, update_d, update_x, terminate, instants)``:
+    the discrete part of a hybrid model (:class:`~acausal.problem.EventData`), empty
+    columns for a continuous one (``acfmu_events.c`` then does nothing)."""
+    ev = P.events
+    if ev is None:
+        empty = ca.SX(0, 1)
+        return ca.Function("acfmu_ev", [P.t, P.x, P.z, P.p, ca.SX.sym("flags", 0)],
+                           [empty] * 5)
+    instants = ca.SX(ev.time_instants)
+    if not instants.numel() and ev.time_events:
+        instants = ca.SX(ca.DM([t0 for t0, _ in ev.time_events]))
+    return ca.Function("acfmu_ev", [P.t, P.x, P.z, P.p, ev.flags],
+                       [ca.SX(e) for e in (ev.zero, ev.update_d, ev.update_x, ev.terminate,
+                                           instants)])
+
+
+def _event_header(P: DAEProblem) -> list[str]:
+    """The defines and tables of ``acfmu_events.c`` (all sizes 0 for a continuous model)."""
+    ev = P.events
+    if ev is None:
+        sizes = {"HYBRID": 0, "NZERO": 0, "ND": 0, "DOFF": P.n_p, "NCOND": 0, "NFLAG": 0,
+                 "I_INITIAL": -1, "I_TERMINAL": -1, "NSAMPLE": 0, "NTERM": 0, "NINSTANT": 0}
+        samples, d_names, messages, zero_cond = [], [], [], []
+    else:
+        names = ev.flag_names
+        sizes = {"HYBRID": 1, "NZERO": len(ev.zero_names), "ND": ev.n_d,
+                 "DOFF": ev.d_offset, "NCOND": ev.n_conditions, "NFLAG": len(names),
+                 "I_INITIAL": names.index("initial()") if "initial()" in names else -1,
+                 "I_TERMINAL": names.index("terminal()") if "terminal()" in names else -1,
+                 "NSAMPLE": len(ev.samples), "NTERM": len(ev.terminate_messages),
+                 "NINSTANT": len(ev.time_events)}
+        samples, d_names, messages = ev.samples, ev.d_names, ev.terminate_messages
+        zero_cond = ev.zero_condition
+    lines = [f"#define ACFMU_{k} {v}\n" for k, v in sizes.items()]
+    lines += [_c_array("ACFMU_SAMPLE_START", "double", [s[0] for s in samples]),
+              _c_array("ACFMU_SAMPLE_INTERVAL", "double", [s[1] for s in samples] or [1.0]),
+              _c_array("ACFMU_SAMPLE_FLAG", "int", [s[2] for s in samples]),
+              _c_array("ACFMU_ZERO_COND", "int", zero_cond),
+              _c_array("ACFMU_D_NAMES", "str", d_names or [""]),
+              _c_array("ACFMU_TERM_MESSAGES", "str", messages or [""])]
+    return lines
 
 
 def _dependencies(P: DAEProblem, variables: list[FmuVariable]) -> dict[int, list[int]]:
@@ -194,6 +268,44 @@ def _dependencies(P: DAEProblem, variables: list[FmuVariable]) -> dict[int, list
     return {vr: sorted(d) for vr, d in deps.items()}
 
 
+def _initial_dependencies(P: DAEProblem, init: _InitSystem, variables: list[FmuVariable]
+                          ) -> dict[int, list[int]]:
+    """Value reference of each computed variable -> the value references of the knowns of
+    the initialization it depends on: the parameters, the inputs and the states whose start
+    value is an initial condition (``initial="exact"``), from CasADi's sparsity through
+    acausal's initialization (a rootfinder on its square system: the block-triangular
+    solve of ``w = [x; z]``), then through every variable of the model. Empty when the
+    initialization is not square (the FMU then keeps the states computed at export)."""
+    if init.newton is None or not init.square:
+        return {}
+    ev = P.events
+    d_lo = ev.d_offset if ev is not None else P.n_p
+    d_hi = d_lo + (ev.n_d if ev is not None else 0)
+    computed = [v for v in variables if v.vr >= P.n_p]
+    state_vr = {v.state: v.vr for v in computed if v.state >= 0}
+    nx, nf = P.n_x, len(init.fixed_items)
+    wm, tm = ca.MX.sym("w", init.n), ca.MX.sym("t")
+    pm, fm, sm = ca.MX.sym("p", P.n_p), ca.MX.sym("f", nf), ca.MX.sym("s", nx)
+    w = init.newton(wm, tm, pm, fm, sm)
+    p_set = set(P.p_names)
+    exprs = [e for n, e in P.outputs.items() if n not in p_set]
+    out = ca.Function("acfmu_dep_init", [P.t, P.x, P.z, P.p], [ca.vertcat(*exprs)])(
+        tm, w[:nx], w[nx:], pm)
+    # the columns (p, fixed values, start values) as value references (-1: not a known)
+    known = [k if not d_lo <= k < d_hi else -1 for k in range(P.n_p)]
+    for name, _ in init.fixed_items:
+        where = P.symbol_of(name)
+        known.append(state_vr[where[1]] if where is not None and where[0] == "x" else -1)
+    assumed = set(init.assumed)
+    known += [state_vr[i] if i in assumed else -1 for i in range(nx)]
+    sp = ca.jacobian_sparsity(out, ca.vertcat(pm, fm, sm))
+    deps: dict[int, set[int]] = {v.vr: set() for v in computed}
+    for r, c in zip(*sp.get_triplet()):
+        if known[c] >= 0:
+            deps[P.n_p + r].add(known[c])
+    return {vr: sorted(d) for vr, d in deps.items()}
+
+
 def _model_header(P: DAEProblem, variables: list[FmuVariable], init: _InitSystem,
                   use_newton: bool, x0: np.ndarray, z0: np.ndarray, guid: str,
                   kinds: tuple[str, ...]) -> str:
@@ -222,7 +334,8 @@ def _model_header(P: DAEProblem, variables: list[FmuVariable], init: _InitSystem
         _c_array("ACFMU_VFIX0", "double", [v for _, v in init.fixed_items]),
         _c_array("ACFMU_FIX_OF_STATE", "int", fixed_state),
         _c_array("ACFMU_OUT_STATE", "int", [v.state for v in computed]),
-        _c_array("ACFMU_NAMES", "str", [v.name for v in variables]),
+        _c_array("ACFMU_NAMES", "str", P.p_names + [v.name for v in computed]),
+        *_event_header(P),
         "#endif\n",
     ]
     return "".join(lines)
@@ -236,7 +349,8 @@ def _c_compiler() -> str:
     return cc
 
 
-def _compile(cc: str, sources: Path, obj_dir: Path, lib: Path, files: list[str]) -> None:
+def _compile(cc: str, sources: Path, obj_dir: Path, lib: Path, files: list[str],
+             link_flags: tuple[str, ...] = ()) -> None:
     """Compile each file to an object (as many at once as there are cores), then link.
 
     The flags are ``$ACAUSAL_FMU_CFLAGS`` (default ``-O1``: on generated model code it
@@ -263,11 +377,22 @@ def _compile(cc: str, sources: Path, obj_dir: Path, lib: Path, files: list[str])
                 other.wait()
             raise FMUExportError(f"compiling the FMU's C code failed:\n{' '.join(cmd)}\n"
                                  f"{err[-4000:]}")
-    cmd = [cc, "-shared", *objects, "-o", str(lib), "-lm"]
+    cmd = [cc, "-shared", *objects, *link_flags, "-o", str(lib), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise FMUExportError(f"linking the FMU's binary failed:\n{' '.join(cmd)}\n"
                              f"{proc.stderr[-4000:]}")
+
+
+def _fmi3_export_only(folder: Path) -> tuple[str, ...]:
+    """Linker flags that export only the fmi3 functions of an FMI 3.0 binary (GNU ld's
+    version script; the core's fmi2 entry points stay internal). Elsewhere none: the fmi2
+    functions are then exported too, which an FMI 3.0 importer never looks up."""
+    if not sys.platform.startswith("linux"):
+        return ()
+    script = folder / "fmi3.map"
+    script.write_text("{ global: fmi3*; local: *; };\n")
+    return (f"-Wl,--version-script={script}",)
 
 
 def export_fmu(model: Any, path: str | Path, kind: str = "me", fmi_version: str = "2.0", *,
@@ -277,14 +402,18 @@ def export_fmu(model: Any, path: str | Path, kind: str = "me", fmi_version: str 
     Parameters
     ----------
     model : CompiledModel or DAEProblem
-        A continuous model (no events, no dynamic state selection).
+        A continuous or hybrid model (events: event indicators in Model Exchange, events
+        handled inside Co-Simulation); not one with dynamic state selection.
     path : str or Path
         The ``.fmu`` file to write (folders are created).
     kind : {"me", "cs", "both"}
-        FMI 2.0 Model Exchange, Co-Simulation (internal Rosenbrock solver, see
-        ``acfmu_cs.c``), or one FMU that provides both.
-    fmi_version : {"2.0"}
-        Only FMI 2.0 is exported (FMI 3.0 is not implemented yet).
+        FMI 2.0 Model Exchange, Co-Simulation (internal solver RODAS4, an L-stable
+        Rosenbrock method of order 4 with exact Jacobians, see ``acfmu_cs.c``), or one FMU
+        that provides both. FMI 3.0: ``"me"`` only.
+    fmi_version : {"2.0", "3.0"}
+        FMI 2.0, or FMI 3.0 Model Exchange (the fmi3 functions of ``fmu3.c``, a thin layer
+        over the same core; ``modelDescription.xml`` in the 3.0 format, see
+        :mod:`acausal.fmi.model_description3`).
     stop_time : float, optional
         ``DefaultExperiment/stopTime``.
     tolerance : float
@@ -298,30 +427,29 @@ def export_fmu(model: Any, path: str | Path, kind: str = "me", fmi_version: str 
     Raises
     ------
     FMUExportError
-        A hybrid model or one with dynamic state selection (not supported yet), no C
-        compiler, or a failed build (the compiler's message included).
+        A model with dynamic state selection (not supported yet), no C compiler, or a
+        failed build (the compiler's message included).
     OptionError
-        An unknown `kind` or `fmi_version`.
+        An unknown `kind` or `fmi_version`, or FMI 3.0 with Co-Simulation (not supported
+        yet).
     MissingDependencyError
         FMPy (the ``fmi`` extra, source of the FMI headers) is not installed.
     """
-    if str(fmi_version) not in ("2", "2.0"):
-        raise OptionError(f"fmi_version={fmi_version!r}: only FMI 2.0 export is implemented "
-                          "(FMI 3.0 is not yet)")
+    version = _fmi_version(fmi_version)
     if kind not in _KINDS:
         raise OptionError(f"kind={kind!r}: use 'me' (Model Exchange), 'cs' (Co-Simulation) "
                           "or 'both'")
+    if version == "3.0" and kind != "me":
+        raise OptionError(f"kind={kind!r} with fmi_version='3.0': FMI 3.0 Co-Simulation is "
+                          "not supported yet; export FMI 3.0 Model Exchange (kind='me') or "
+                          "FMI 2.0 Co-Simulation (fmi_version='2.0')")
     P, compiled = _problem_of(model)
-    if P.events is not None:
-        raise FMUExportError(f"{P.name} is a hybrid model (zero crossings, when clauses, "
-                             "discrete variables): FMU export of hybrid models is not "
-                             "supported yet")
     if P.state_sets is not None:
         raise FMUExportError(f"{P.name} uses dynamic state selection: FMU export of such "
                              "models is not supported yet")
-    headers = fmi_headers()
+    headers = fmi_headers(version)
     cc = _c_compiler()
-    plat, suffix = _platform()
+    plat, suffix = _platform() if version == "2.0" else _platform3()
     kinds = _KINDS[kind]
     x0, z0 = initialize(P, warn_assumed=False)
     init = _InitSystem(P, False)
@@ -330,14 +458,25 @@ def export_fmu(model: Any, path: str | Path, kind: str = "me", fmi_version: str 
                                  if (P.symbol_of(n) or ("", -1))[0] == "x"}
     variables = fmu_variables(P, x0, exact, _top_outputs(compiled))
     ident = _identifier(P.name)
-    digest = hashlib.sha256((P.uid + kind + ca.__version__).encode()).hexdigest()
+    tag = kind if version == "2.0" else kind + "fmi3"
+    digest = hashlib.sha256((P.uid + tag + ca.__version__).encode()).hexdigest()
     guid = "{" + str(uuid.UUID(digest[:32])) + "}"
     functions = _functions(P, init, with_jac="cs" in kinds)
-    sources = ["fmu.c", "acfmu_cs.c", *[f"{f.name()}.c" for f in functions]]
-    xml = model_description_xml(P, variables, model_identifier=ident, guid=guid, kinds=kinds,
-                                source_files=sources, tolerance=tolerance,
-                                stop_time=stop_time,
-                                dependencies=_dependencies(P, variables))
+    sources = ["fmu.c", "acfmu_cs.c", "acfmu_events.c", "acfmu_state.c",
+               *[f"{f.name()}.c" for f in functions]]
+    deps = _dependencies(P, variables)
+    init_deps = _initial_dependencies(P, init, variables) if use_newton else None
+    link_flags: tuple[str, ...] = ()
+    if version == "2.0":
+        xml = model_description_xml(P, variables, model_identifier=ident, guid=guid,
+                                    kinds=kinds, source_files=sources, tolerance=tolerance,
+                                    stop_time=stop_time, dependencies=deps,
+                                    initial_dependencies=init_deps)
+    else:
+        sources.insert(1, "fmu3.c")
+        xml = model_description3_xml(P, variables, model_identifier=ident, token=guid,
+                                     tolerance=tolerance, stop_time=stop_time,
+                                     dependencies=deps, initial_dependencies=init_deps)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="acausal_fmu_") as tmp:
@@ -356,14 +495,18 @@ def export_fmu(model: Any, path: str | Path, kind: str = "me", fmi_version: str 
         shutil.copy(_HERE / "fmu_template.c", src / "fmu.c")
         for name in _TEMPLATE_FILES[1:]:
             shutil.copy(_HERE / name, src / name)
-        for h in _HEADERS:  # the standard headers may be distributed with an FMU
-            shutil.copy(headers / h, src / h)
+        for h in _HEADERS + (_HEADERS3 if version == "3.0" else ()):
+            shutil.copy(headers / h, src / h)  # the standard headers may be distributed
+        if version == "3.0":
+            shutil.copy(_HERE / "fmu3.c", src / "fmu3.c")
+            (src / "buildDescription.xml").write_bytes(build_description_xml(ident, sources))
+            link_flags = _fmi3_export_only(Path(tmp))
         (src / "acfmu_model.h").write_text(_model_header(P, variables, init, use_newton,
                                                          x0, z0, guid, kinds))
         (root / "modelDescription.xml").write_bytes(xml)
         bindir = root / "binaries" / plat
         bindir.mkdir(parents=True)
-        _compile(cc, src, obj_dir, bindir / f"{ident}{suffix}", sources)
+        _compile(cc, src, obj_dir, bindir / f"{ident}{suffix}", sources, link_flags)
         tmp_fmu = path.with_name(path.name + ".part")
         with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as zf:
             for file in sorted(root.rglob("*")):

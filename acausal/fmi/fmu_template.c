@@ -3,9 +3,11 @@
  * The model equations are CasADi-generated C functions (acfmu_functions.c); the sizes,
  * default values and value-reference tables are in the generated acfmu_model.h. This file
  * is the same for every model: it implements the fmi2 functions of Model Exchange and of
- * Co-Simulation (the internal solver is in acfmu_cs.c).
+ * Co-Simulation (the internal solver is in acfmu_cs.c, the events of a hybrid model in
+ * acfmu_events.c, the FMU state in acfmu_state.c).
  *
- * Value references: 0 .. ACFMU_NP-1 are the parameters (including the top-level inputs);
+ * Value references: 0 .. ACFMU_NP-1 are the parameters (including the top-level inputs and,
+ * from ACFMU_DOFF on, the discrete entries of a hybrid model, which cannot be set);
  * ACFMU_NP .. ACFMU_NP+ACFMU_NOUT-1 are the computed variables (states, derivatives, every
  * other variable of the model), in the order of acfmu_out.
  *
@@ -45,7 +47,7 @@ typedef int (*work_fn)(casadi_int *, casadi_int *, casadi_int *, casadi_int *);
 static const work_fn WORK_FNS[] = {
     acfmu_alg_work, acfmu_alg_z_work, acfmu_ode_work, acfmu_out_work,
     acfmu_init_res_work, acfmu_init_jac_work, acfmu_jac_work, acfmu_alg_fwd_work,
-    acfmu_out_fwd_work};
+    acfmu_out_fwd_work, acfmu_ev_work};
 
 /* Call a generated function with the inputs `in` (n_in of them) and outputs `out`. */
 int acfmu_call(Comp *c, casadi_fn f, const double **in, int n_in, double **out, int n_out) {
@@ -263,6 +265,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     c->ipiv = (int *)acfmu_alloc(c, sizeof(int) * (ACFMU_NX + ACFMU_NZ));
     c->dd = (double *)acfmu_alloc(c, sizeof(double) * (ACFMU_NX + ACFMU_NP + ACFMU_NZ
                                                       + ACFMU_NOUT));
+    c->flags = (double *)acfmu_alloc(c, sizeof(double) * ACFMU_NFLAG);
+    c->ev_d = (double *)acfmu_alloc(c, sizeof(double) * ACFMU_ND);
+    c->ev_x = (double *)acfmu_alloc(c, sizeof(double) * ACFMU_NX);
+    c->ev_term = (double *)acfmu_alloc(c, sizeof(double) * ACFMU_NTERM);
+    c->ev_inst = (double *)acfmu_alloc(c, sizeof(double) * ACFMU_NINSTANT);
+    c->ev_zero = (double *)acfmu_alloc(c, sizeof(double) * ACFMU_NZERO);
     if (acfmu_cs_alloc(c)) {
         acfmu_log(c, fmi2Error, "logStatusError", "out of memory");
         return NULL;
@@ -284,7 +292,9 @@ fmi2Status fmi2Reset(fmi2Component comp) {
     c->mode = MODE_INSTANTIATED;
     c->rtol = 1e-6;
     c->h_next = 0.0;
-    c->cs_steps = c->cs_rejected = c->cs_rhs = 0;
+    c->cs_steps = c->cs_rejected = c->cs_rhs = c->cs_events = 0;
+    c->next_time = INFINITY;
+    c->terminated = 0;
     return fmi2OK;
 }
 
@@ -297,6 +307,7 @@ void fmi2FreeInstance(fmi2Component comp) {
     f((void *)c->arg); f(c->res); f(c->iw); f(c->w); f(c->x); f(c->xdot); f(c->xstart);
     f(c->z); f(c->p); f(c->out); f(c->vfix); f(c->zres); f(c->zjac); f(c->zpiv);
     f(c->iw_w); f(c->ires); f(c->ijac); f(c->ipiv); f(c->dd);
+    f(c->flags); f(c->ev_d); f(c->ev_x); f(c->ev_term); f(c->ev_inst); f(c->ev_zero);
     f(c);
 }
 
@@ -331,16 +342,23 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     Comp *c = (Comp *)comp;
     fmi2Status s = c->init_done ? update(c) : initialize(c);
+    int stop = 0;
     if (s != fmi2OK) return s;
+    if (acfmu_start_event(c, &stop)) return fmi2Error;   /* hybrid models: the start event */
+    c->terminated = stop;
+    c->valid = 0;
     c->mode = c->type == fmi2ModelExchange ? MODE_EVENT : MODE_STEP;
-    return fmi2OK;
+    return update(c);
 }
 
 fmi2Status fmi2Terminate(fmi2Component comp) {
     Comp *c = (Comp *)comp;
     if (c->type == fmi2CoSimulation)
-        acfmu_log(c, fmi2OK, "logSolver", "%s: %ld steps, %ld rejected, %ld right-hand sides",
-                  ACFMU_MODEL_NAME, c->cs_steps, c->cs_rejected, c->cs_rhs);
+        acfmu_log(c, fmi2OK, "logSolver", "%s: %ld steps, %ld rejected, %ld right-hand sides, "
+                  "%ld events", ACFMU_MODEL_NAME, c->cs_steps, c->cs_rejected, c->cs_rhs,
+                  c->cs_events);
+    if (c->mode != MODE_INSTANTIATED && c->mode != MODE_TERMINATED && acfmu_terminal_event(c))
+        return fmi2Error;
     c->mode = MODE_TERMINATED;
     return fmi2OK;
 }
@@ -378,7 +396,12 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     size_t i;
     for (i = 0; i < nvr; i++) {
         unsigned k = vr[i];
-        if (k < ACFMU_NP) {
+        if (k >= ACFMU_DOFF && k < ACFMU_DOFF + ACFMU_ND) {
+            acfmu_log(c, fmi2Error, "logStatusError", "fmi2SetReal: %s of %s (value reference "
+                      "%u) is a discrete variable, set by the model's events", ACFMU_NAMES[k],
+                      ACFMU_MODEL_NAME, k);
+            return fmi2Error;
+        } else if (k < ACFMU_NP) {
             c->p[k] = value[i];
         } else if (k < ACFMU_NP + ACFMU_NOUT && ACFMU_OUT_STATE[k - ACFMU_NP] >= 0
                    && (c->mode == MODE_INSTANTIATED || c->mode == MODE_INIT)) {
@@ -445,25 +468,8 @@ static fmi2Status not_provided(fmi2Component c, const char *what) {
     return fmi2Error;
 }
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) {
-    (void)s; return not_provided(c, "fmi2GetFMUstate");
-}
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) {
-    (void)s; return not_provided(c, "fmi2SetFMUstate");
-}
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
-    (void)s; return not_provided(c, "fmi2FreeFMUstate");
-}
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) {
-    (void)s; (void)n; return not_provided(c, "fmi2SerializedFMUstateSize");
-}
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
-    (void)s; (void)b; (void)n; return not_provided(c, "fmi2SerializeFMUstate");
-}
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n,
-                                   fmi2FMUstate *s) {
-    (void)s; (void)b; (void)n; return not_provided(c, "fmi2DeSerializeFMUstate");
-}
+/* fmi2GetFMUstate ... fmi2DeSerializeFMUstate: acfmu_state.c */
+
 /* d unknowns / d knowns . dvKnown by CasADi's forward mode: the seeds of the states and
  * parameters (inputs) give d alg, the torn blocks d z = -alg_z^-1 d alg (implicit function
  * theorem), and every computed variable d out = out_x dx + out_z dz + out_p dp. */
@@ -528,15 +534,21 @@ fmi2Status fmi2EnterEventMode(fmi2Component comp) {
     return fmi2OK;
 }
 
+/* The whole event iteration at the current time (acfmu_events.c) in one call: a time event
+ * when the time is the scheduled one (then the samples due set their flags). */
 fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) {
-    (void)comp;
+    Comp *c = (Comp *)comp;
+    int changed = 0, stop = c->terminated;
+    int time_event = c->t >= c->next_time - 1e-12 * (1.0 + fabs(c->t));
+    if (update(c) != fmi2OK || acfmu_event(c, time_event, &changed, &stop)) return fmi2Error;
+    c->terminated = stop;
     info->newDiscreteStatesNeeded = fmi2False;
-    info->terminateSimulation = fmi2False;
+    info->terminateSimulation = stop ? fmi2True : fmi2False;
     info->nominalsOfContinuousStatesChanged = fmi2False;
-    info->valuesOfContinuousStatesChanged = fmi2False;
-    info->nextEventTimeDefined = fmi2False;
-    info->nextEventTime = 0.0;
-    return fmi2OK;
+    info->valuesOfContinuousStatesChanged = changed ? fmi2True : fmi2False;
+    info->nextEventTimeDefined = isfinite(c->next_time) ? fmi2True : fmi2False;
+    info->nextEventTime = isfinite(c->next_time) ? c->next_time : 0.0;
+    return update(c);
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) {
@@ -585,12 +597,20 @@ fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real derivatives[], size_t
     return s;
 }
 
+/* The event indicators: |a - b| of each relation a < b, ..., signed by its value (acfmu_zero
+ * of acfmu_events.c). */
 fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real indicators[], size_t ni) {
-    (void)indicators;
+    Comp *c = (Comp *)comp;
+    fmi2Status s;
+    if (ni != ACFMU_NZERO) {
+        acfmu_log(c, fmi2Error, "logStatusError", "fmi2GetEventIndicators: %u asked, %s has "
+                  "%d", (unsigned)ni, ACFMU_MODEL_NAME, ACFMU_NZERO);
+        return fmi2Error;
+    }
     if (ni == 0) return fmi2OK;
-    acfmu_log((Comp *)comp, fmi2Error, "logStatusError", "%s has no event indicators",
-              ACFMU_MODEL_NAME);
-    return fmi2Error;
+    s = update(c);
+    if (s != fmi2OK) return s;
+    return acfmu_zero(c, c->t, c->x, c->z, indicators) ? fmi2Error : fmi2OK;
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) {
@@ -627,14 +647,23 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
     Comp *c = (Comp *)comp;
     (void)noSetFMUStatePrior;
     if (c->type != fmi2CoSimulation) return not_provided(c, "fmi2DoStep (Model Exchange)");
+    if (c->terminated) return fmi2Discard;
     c->t = currentCommunicationPoint;
     c->valid = 0;
+    if (ACFMU_HYBRID) {   /* inputs set since the last step may have changed a relation */
+        int changed = 0, stop = 0;
+        if (acfmu_solve_z(c, c->t, c->x, c->z) || acfmu_event(c, 0, &changed, &stop))
+            return fmi2Error;
+        c->h_next = changed ? 0.0 : c->h_next;
+        if (stop) { c->terminated = 1; return fmi2Discard; }
+    }
     if (acfmu_cs_step(c, currentCommunicationPoint + communicationStepSize)) {
         c->valid = 0;
         return fmi2Error;
     }
     c->valid = 0;
-    return update(c);
+    if (update(c) != fmi2OK) return fmi2Error;
+    return c->terminated ? fmi2Discard : fmi2OK;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) { return not_provided(c, "fmi2CancelStep"); }
@@ -651,7 +680,10 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
     (void)s; (void)value; return not_provided(c, "fmi2GetIntegerStatus");
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    if (s == fmi2Terminated) { *value = fmi2False; return fmi2OK; }
+    if (s == fmi2Terminated) {
+        *value = ((Comp *)c)->terminated ? fmi2True : fmi2False;
+        return fmi2OK;
+    }
     return not_provided(c, "fmi2GetBooleanStatus");
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {

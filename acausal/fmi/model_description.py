@@ -5,8 +5,11 @@
 
 * ``0 .. n_p - 1``: the parameters in ``problem.p_names`` order. Top-level inputs
   (``problem.inputs``) are FMI inputs (causality ``input``, variability ``continuous``);
-  the others are parameters, ``tunable`` unless a structural decision of the compiler rests
-  on their value (``problem.structure``), then ``fixed``;
+  the discrete variables of a hybrid model are ``local`` (``output`` at the top level),
+  variability ``discrete``, ``initial="calculated"`` (the start event computes them); its
+  frozen relations (conditions) have no ScalarVariable; the others are parameters,
+  ``tunable`` unless a structural decision of the compiler rests on their value
+  (``problem.structure``), then ``fixed``;
 * ``n_p ..``: every other name of ``problem.outputs`` (states, ``der(state)``, algebraic,
   alias and explicitly solved variables) in that order, computed by the generated function
   ``acfmu_out``. States and the top-level outputs have causality ``output``; the rest is
@@ -15,9 +18,9 @@
 
 :func:`model_description_xml` writes the XML: units (``UnitDefinitions`` with the SI base
 exponents of :func:`acausal.units.parse_unit`), start values, bounds, the ``derivative``
-links and the ``ModelStructure`` (``Outputs``, ``Derivatives``, ``InitialUnknowns``; the
-dependency lists are omitted, which FMI 2.0 allows: every unknown may then depend on every
-known).
+links and the ``ModelStructure`` (``Outputs``, ``Derivatives``, ``InitialUnknowns`` with
+the dependency lists computed by :mod:`acausal.fmi.export`; an unknown without one, which
+FMI 2.0 allows, may depend on every known).
 """
 
 from __future__ import annotations
@@ -77,9 +80,18 @@ def fmu_variables(problem: DAEProblem, x0: np.ndarray, exact_states: set[int],
     if P.structure is not None:
         structural = {n for names in P.structure.parameters for n in names}
     inputs = set(P.inputs)
+    ev = P.events
+    d_lo = ev.d_offset if ev is not None else P.n_p
+    d_var = d_lo + (ev.n_d - ev.n_conditions if ev is not None else 0)
+    d_hi = d_lo + (ev.n_d if ev is not None else 0)
     out: list[FmuVariable] = []
     for k, name in enumerate(P.p_names):
-        if name in inputs:
+        if d_var <= k < d_hi:
+            continue  # a frozen relation (condition): internal to the event handling
+        if d_lo <= k < d_var:  # a discrete variable: computed by the events
+            v = FmuVariable(name, k, "output" if name in top_outputs else "local",
+                            "discrete", "calculated")
+        elif name in inputs:
             v = FmuVariable(name, k, "input", "continuous", None, float(P.p_values[k]))
         else:
             v = FmuVariable(name, k, "parameter", "fixed" if name in structural else "tunable",
@@ -154,13 +166,16 @@ def model_description_xml(problem: DAEProblem, variables: list[FmuVariable], *,
                           model_identifier: str, guid: str, kinds: tuple[str, ...],
                           source_files: list[str], description: str = "",
                           tolerance: float = 1e-6, stop_time: float | None = None,
-                          dependencies: dict[int, list[int]] | None = None) -> bytes:
+                          dependencies: dict[int, list[int]] | None = None,
+                          initial_dependencies: dict[int, list[int]] | None = None) -> bytes:
     """The text of ``modelDescription.xml`` (UTF-8) for `variables` of `problem`.
 
     ``kinds`` holds ``"me"`` and/or ``"cs"``; ``source_files`` are the C files of
     ``sources/`` to compile (listed under ``SourceFiles`` of each kind); ``dependencies``
     maps the value reference of a derivative or output to the value references of the
-    states and inputs it depends on (absent: depends on every known)."""
+    states and inputs it depends on (absent: depends on every known);
+    ``initial_dependencies`` likewise for the ``InitialUnknowns``, on the knowns of the
+    initialization (parameters, inputs, states with ``initial="exact"``)."""
     names = [v.name for v in variables]
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "2.0", "modelName": problem.name, "guid": guid,
@@ -168,9 +183,10 @@ def model_description_xml(problem: DAEProblem, variables: list[FmuVariable], *,
         "generationTool": "acausal",
         "generationDateAndTime": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "variableNamingConvention": "structured" if structured_names(names) else "flat",
-        "numberOfEventIndicators": "0"})
-    common = {"modelIdentifier": model_identifier, "canGetAndSetFMUstate": "false",
-              "canSerializeFMUstate": "false", "providesDirectionalDerivative": "true",
+        "numberOfEventIndicators": str(len(problem.events.zero_names)
+                                       if problem.events is not None else 0)})
+    common = {"modelIdentifier": model_identifier, "canGetAndSetFMUstate": "true",
+              "canSerializeFMUstate": "true", "providesDirectionalDerivative": "true",
               "canNotUseMemoryManagementFunctions": "false",
               "canBeInstantiatedOnlyOncePerProcess": "false", "needsExecutionTool": "false"}
     for kind in kinds:
@@ -194,6 +210,8 @@ def model_description_xml(problem: DAEProblem, variables: list[FmuVariable], *,
     cats = ET.SubElement(root, "LogCategories")
     ET.SubElement(cats, "Category", name="logStatusError",
                   description="errors: unknown value references, failed solves")
+    ET.SubElement(cats, "Category", name="logEvents",
+                  description="terminate() of a hybrid model")
     ET.SubElement(cats, "Category", name="logSolver",
                   description="Co-Simulation solver statistics (at fmi2Terminate)")
     exp = {"startTime": "0.0", "tolerance": _num(tolerance)}
@@ -234,15 +252,15 @@ def model_description_xml(problem: DAEProblem, variables: list[FmuVariable], *,
          if (v.causality == "output" and v.initial in ("approx", "calculated"))
          or v.derivative_of >= 0 or (v.state >= 0 and v.initial == "approx")})
     index_of_vr = {v.vr: k + 1 for k, v in enumerate(variables)}
-    deps = dependencies or {}
-    for tag, indices in (("Outputs", outs), ("Derivatives", ders),
-                         ("InitialUnknowns", initial)):
+    for tag, indices, deps in (("Outputs", outs, dependencies or {}),
+                               ("Derivatives", ders, dependencies or {}),
+                               ("InitialUnknowns", initial, initial_dependencies or {})):
         if indices:
             el = ET.SubElement(ms, tag)
             for i in indices:
                 attrs = {"index": str(i)}
                 vr = variables[i - 1].vr
-                if tag != "InitialUnknowns" and vr in deps:
+                if vr in deps:
                     attrs["dependencies"] = " ".join(
                         str(index_of_vr[d]) for d in sorted(deps[vr], key=index_of_vr.get))
                 ET.SubElement(el, "Unknown", attrs)

@@ -113,7 +113,8 @@ def der(x: Any) -> Any:
     rec = active_recorder()
     if isinstance(x, (int, float)):
         raise ModelDefinitionError(f"der({x!r}): the argument is a number, not a variable")
-    x = ca.SX(x)
+    if type(x) is not ca.SX:  # SX(SX) through SWIG's overloads costs ~80 µs: only convert
+        x = ca.SX(x)
     if x.is_symbolic() and x.is_scalar():
         return _der_symbol(rec, x)
     syms = ca.symvar(x)

@@ -184,7 +184,12 @@ def violations(result: Result, rtol: float, atol: float) -> list[Violation]:
     needs_z = problem.n_z > 0 and _depends_on_z(problem)
     Z = result.z.T if needs_z else np.zeros((problem.n_z, n))
     with np.errstate(all="ignore"):
-        scale = np.asarray(f.map(n)(result.time[None, :], result.x.T, Z, P)[1],
+        # the mapped function kept for the next run of this length (building it is O(n))
+        n_kept, fm = problem._cache.get("bounds_map", (None, None))
+        if n_kept != n:
+            fm = f.map(n)
+            problem._cache["bounds_map"] = (n, fm)
+        scale = np.asarray(fm(result.time[None, :], result.x.T, Z, P)[1],
                            float).reshape(len(names), n).T
     return _first_violations(names, lo, hi, Y, scale, result.time, rtol, atol)
 

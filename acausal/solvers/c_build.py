@@ -186,6 +186,13 @@ def compile_function(f: ca.Function) -> ca.Function:
     SolverError
         No C compiler, or the compilation failed (the compiler's output is in the message).
     """
+    # imported here so that loading the solvers does not load the compiler
+    from acausal.compiler.symbolic.external import external_calls
+
+    if external_calls(f):
+        raise SolverError(f"codegen=True: {f.name()!r} calls {external_calls(f)}, functions "
+                          f"evaluated in Python (an imported FMU), whose C code cannot be "
+                          f"generated; simulate this model with codegen=False")
     cc, flags, deriv = _compiler()
     name = f.name()
     key = hashlib.sha256("\n".join(

@@ -82,6 +82,44 @@ Z_STEP_TOL = 1e-8
 
 _MAX_INTEGRATORS = 32
 
+#: With ``solver_options={"linear_solver": "auto"}`` (opt-in; the default is CSparse, so
+#: that results do not change between versions), IDAS's linear solver is CasADi's sparse QR
+#: (``"qr"``) when its factors (the Householder
+#: vectors and R, columns in AMD order) have at most this many times the entries of the
+#: sparse LU that CSparse (``"csparse"``, natural order, partial pivoting) computes for the
+#: same pattern, else CSparse. CasADi's QR factors in preallocated memory, CSparse allocates
+#: its factors at every factorization: the two-valve case (168 unknowns, QR 3,068 entries
+#: against 6,164 for LU) integrates its 60 s in 1.7-1.9 s of IDAS CPU with QR against
+#: 2.5-2.9 s with CSparse (the linear solver was a third of the integration), while a
+#: pattern whose QR fills in (a dense row makes R dense) stays with CSparse, which was ten
+#: times faster than QR on 1000 torn springs.
+QR_FILL_RATIO = 1.0
+
+
+def choose_linear_solver(pattern: ca.Sparsity) -> str:
+    """``"qr"`` or ``"csparse"`` for the square sparsity `pattern` of an integrator's
+    Jacobian, by the entries of the two factorizations (see :data:`QR_FILL_RATIO`).
+
+    The LU entries are counted by SuperLU (scipy) on random values in the natural column
+    order; a pattern that is structurally singular keeps ``"csparse"``.
+    """
+    n = pattern.size1()
+    if n == 0 or pattern.size2() != n:
+        return "csparse"
+    import scipy.sparse as sps
+    from scipy.sparse.linalg import splu
+
+    rows, cols = pattern.get_triplet()
+    values = np.random.default_rng(0).uniform(1.0, 2.0, len(rows))
+    A = sps.csc_matrix((values, (rows, cols)), shape=(n, n))
+    A = A + sps.diags(np.where(A.diagonal() != 0, float(n), 0.0))
+    try:
+        lu = splu(A.tocsc(), permc_spec="NATURAL")
+    except RuntimeError:  # structurally singular
+        return "csparse"
+    v, r, _, _ = pattern.qr_sparse(True)
+    return "qr" if v.nnz() + r.nnz() <= QR_FILL_RATIO * (lu.L.nnz + lu.U.nnz) else "csparse"
+
 
 def freeze(obj: Any) -> Any:
     """A hashable, deterministic version of nested dicts/lists of options."""
@@ -191,6 +229,18 @@ class ProblemFunctions:
                 "acausal_dae_oracle", [P.t, xs, P.z, ca.vertcat(P.p, toff, h, scale), e],
                 [h * ode_s / scale, alg_s, e, e], ca.dyn_in(), ca.dyn_out()))
         return self._get("idas_oracle", build)
+
+    @property
+    def idas_linear_solver(self) -> str:
+        """IDAS's linear solver for this problem (:func:`choose_linear_solver` of the
+        pattern of ``[d ode/dx + I, d ode/dz; d alg/dx, d alg/dz]``)."""
+        def build() -> str:
+            P = self.problem
+            n = self.nx + self.nz
+            jac = ca.jacobian_sparsity(ca.vertcat(P.ode, P.alg), ca.vertcat(P.x, P.z))
+            diag = ca.Sparsity.triplet(n, n, list(range(self.nx)), list(range(self.nx)))
+            return choose_linear_solver(jac + diag)  # + : the union of the patterns
+        return self._get("idas_linear_solver", build)
 
     @property
     def cvodes_oracle(self) -> ca.Function:
@@ -367,29 +417,71 @@ class ProblemFunctions:
         return self.nz > 0 and bool(ca.depends_on(self.problem.outputs[name], self.problem.z))
 
     # ------------------------------------------------------------------ z along a trajectory
+    @property
+    def _polish_step(self) -> ca.Function:
+        """``(z, t, x, p) -> (z, ok)``: z polished from a close guess by one Newton step and
+        one chord step (the same Jacobian), and whether the chord step passed the test of
+        :data:`Z_STEP_TOL` (``|step| <= Z_STEP_TOL (1 + |z|)``, inf-norms, finite).
+
+        Two residuals, one Jacobian and two solves of the (compiled) residual functions. The
+        rootfinder behind :attr:`z_solver` differentiates the residual by forward sweeps and
+        repeats the test afterwards: on the two-valve case (28 algebraic variables) it cost
+        330 us per output point with C code and 500 us with SX functions, against 55-70 and
+        180 us here, and polishing the 6,000 output points of a 60-s run was a third of the
+        run with C code.
+        """
+        def build() -> ca.Function:
+            zm, tm = ca.MX.sym("z", self.nz), ca.MX.sym("t")
+            xm, pm = ca.MX.sym("x", self.nx), ca.MX.sym("p", self.np)
+            jac = self.alg_jac_z(zm, tm, xm, pm)
+            z1 = zm - ca.solve(jac, self.alg_of_z(zm, tm, xm, pm), Z_LINEAR_SOLVER)
+            step = ca.solve(jac, self.alg_of_z(z1, tm, xm, pm), Z_LINEAR_SOLVER)
+            z2 = z1 - step
+            finite = ca.logic_and(ca.norm_1(step) + ca.norm_1(z2) < ca.inf,
+                                  ca.sum1(ca.sum2(ca.fabs(jac))) < ca.inf)
+            ok = ca.logic_and(ca.norm_inf(step) <= Z_STEP_TOL * (1 + ca.norm_inf(z2)),
+                              finite)
+            return ca.Function("acausal_zpolish", [zm, tm, xm, pm], [z2, ok],
+                               ["z_guess", "t", "x", "p"], ["z", "ok"])
+        return self._get("polish_step", build)
+
     def polish_z(self, time: np.ndarray, X: np.ndarray, p: np.ndarray,
                  Z: np.ndarray) -> np.ndarray:
         """Re-solve ``alg = 0`` for z at every output point, starting from ``Z``.
 
         IDAS's error test leaves z out (``suppress_algebraic``), so an algebraic variable that
-        does not feed back into the states can be off by far more than the tolerance; one
-        Newton solve per output point from the integrator's value makes z consistent with x.
-        Points without a solution keep the integrator's value.
+        does not feed back into the states can be off by far more than the tolerance; the
+        integrator's (interpolated) value is close, so a Newton and a chord step make z
+        consistent with x (:attr:`_polish_step`). Points where that does not pass the step
+        test are solved by the rootfinder (:attr:`z_solver`) from the integrator's value;
+        points without a solution keep the integrator's value. `p` is one parameter vector,
+        or one per row (shape ``(n, n_p)``).
         """
         n = len(time)
         if self.nz == 0 or n == 0:
             return Z
         fmap = self._z_map.get(n)
         if fmap is None:
-            fmap = self.z_solver.map(n, "serial")
+            fmap = self._polish_step.map(n, "serial")
             self._z_map = {n: fmap}
+        Zin = np.asarray(Z, float)
+        t = np.asarray(time, float)
+        Xt = np.asarray(X, float).T
+        p = np.asarray(p, float)
+        Pt = p.reshape(-1, 1) if p.ndim == 1 else p.T
         with np.errstate(all="ignore"):
-            out = np.asarray(fmap(np.asarray(Z, float).T, np.asarray(time, float)[None, :],
-                                  np.asarray(X, float).T,
-                                  np.repeat(np.asarray(p, float).reshape(-1, 1), n, axis=1)
-                                  ).full()).T.reshape(n, self.nz)
-        bad = ~np.all(np.isfinite(out), axis=1)
-        out[bad] = np.asarray(Z)[bad]
+            zt, ok = fmap(Zin.T, t[None, :], Xt, Pt)
+        out = np.asarray(zt.full()).T.reshape(n, self.nz)
+        bad = ~((np.asarray(ok.full()).ravel() > 0) & np.all(np.isfinite(out), axis=1))
+        if bad.any():  # far from the solution: the rootfinder, from the integrator's value
+            j = np.flatnonzero(bad)
+            with np.errstate(all="ignore"):
+                again = np.asarray(self.z_solver.map(len(j), "serial")(
+                    Zin[j].T, t[j][None, :], Xt[:, j], Pt if Pt.shape[1] == 1 else Pt[:, j]
+                ).full()).T.reshape(len(j), self.nz)
+            fine = np.all(np.isfinite(again), axis=1)
+            again[~fine] = Zin[j][~fine]
+            out[j] = again
         return out
 
     def z_trajectory(self, time: np.ndarray, X: np.ndarray, p: np.ndarray,

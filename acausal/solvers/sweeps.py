@@ -23,6 +23,13 @@ Executors
 any ``concurrent.futures.Executor``
     each task carries the payload; workers still cache by content.
 
+With ``codegen=True`` the C libraries are built (or found in the disk cache) in the calling
+process before anything is shipped, so that the workers only load them; every point records
+what its process built while running it (the counters of
+:mod:`acausal.solvers.counters`), summed in ``df.attrs["builds"]``: a sweep whose workers
+reused the compiled model shows ``"compile": 0`` and at most one ``"functions"`` and one
+``"integrator"`` per worker process.
+
 Failures are reported per point (``status == "error"`` and the message in ``error``), never
 dropped. Ctrl-C returns the frame of the finished points, the others marked
 ``status == "interrupted"`` (and ``df.attrs["interrupted"] = True``).
@@ -51,8 +58,11 @@ from typing import Any
 
 import numpy as np
 
+from acausal.cache import cache_dir
 from acausal.errors import OptionError, optional_import
 from acausal.problem import DAEProblem
+from acausal.solvers.counters import BUILD_COUNTS
+from acausal.solvers.problem_functions import get_functions
 from acausal.solvers.result import Result
 from acausal.solvers.simulation import simulate
 from acausal.solvers.simulation.inputs import parse_inputs
@@ -88,16 +98,31 @@ def _load(token: str, blob: bytes | None) -> tuple[Any, ...]:
         return payload
 
 
-def _init_worker(token: str, blob: bytes) -> None:
+def _init_worker(token: str, blob: bytes, cache: str | None = None) -> None:
     # Ctrl-C is handled by the parent, which cancels and terminates the pool.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if cache is not None:
+        # The parent's cache directory, where _prebuild put the C libraries: the fork
+        # server may have been started before the parent's $ACAUSAL_CACHE_DIR changed.
+        os.environ["ACAUSAL_CACHE_DIR"] = cache
     _load(token, blob)
 
 
 def _evaluate(target: Any, metric: Callable[[Result], Any], metric_name: str,
               stop_time: float, kwargs: dict[str, Any], point: dict[str, Any]
               ) -> dict[str, Any]:
-    """Simulate one point and apply the metric; every exception becomes an error record."""
+    """Simulate one point and apply the metric; every exception becomes an error record
+    (with ``builds``: what this process built for the point, see the module docstring)."""
+    before = dict(BUILD_COUNTS)
+    record = _evaluate_point(target, metric, metric_name, stop_time, kwargs, point)
+    record["builds"] = {k: v - before.get(k, 0) for k, v in BUILD_COUNTS.items()
+                        if v != before.get(k, 0)}
+    return record
+
+
+def _evaluate_point(target: Any, metric: Callable[[Result], Any], metric_name: str,
+                    stop_time: float, kwargs: dict[str, Any], point: dict[str, Any]
+                    ) -> dict[str, Any]:
     t0 = _time.perf_counter()
     if _CASE_INPUTS in point:  # this point's own input series
         point = dict(point)
@@ -164,7 +189,27 @@ def _mp_context() -> Any:
 
 
 def _error(message: str) -> dict[str, Any]:
-    return {"status": "error", "error": message, "metrics": {}, "wall_time": math.nan}
+    return {"status": "error", "error": message, "metrics": {}, "wall_time": math.nan,
+            "builds": {}}
+
+
+def _prebuild(problem: DAEProblem, kwargs: Mapping[str, Any]) -> None:
+    """With ``codegen=True``: the compiled functions the points' runs load, built here (or
+    found in the disk cache), so that parallel workers find the libraries on disk instead of
+    compiling the same code side by side. IDAS loads the DAE oracle and the residual
+    functions of the algebraic variables; the other solvers the ODE form."""
+    if not kwargs.get("codegen"):
+        return
+    fns = get_functions(problem, codegen=True, rootfinder=kwargs.get("rootfinder", "newton"),
+                        rootfinder_options=dict(kwargs.get("rootfinder_options") or {}))
+    if problem.events is not None:
+        return  # hybrid runs evaluate their own (uncompiled) forms
+    if str(kwargs.get("solver", "idas")).lower() == "idas":
+        _ = fns.idas_oracle
+    else:
+        _ = fns.rhs
+    if fns.nz:
+        _ = fns.alg_of_z, fns.alg_jac_z
 
 
 def _run_pool(token: str, blob: bytes, points: list[dict[str, Any]], n_workers: int,
@@ -176,7 +221,7 @@ def _run_pool(token: str, blob: bytes, points: list[dict[str, Any]], n_workers: 
     while pending:
         pool = ProcessPoolExecutor(max_workers=max(1, min(n_workers, len(pending))),
                                    mp_context=ctx, initializer=_init_worker,
-                                   initargs=(token, blob))
+                                   initargs=(token, blob, str(cache_dir())))
         futures = {pool.submit(_task, token, None, points[i]): i for i in pending}
         pending = []
         try:
@@ -348,7 +393,9 @@ def sweep(problem_or_callable: DAEProblem | Callable[..., Any],
         Indexed by the swept names (a MultiIndex for several), in point order; columns:
         the metric values, ``error`` (message or None), ``wall_time`` (s), ``status``
         (``"ok"``, ``"error"``, ``"interrupted"``). ``df.attrs["interrupted"]`` tells
-        whether Ctrl-C stopped the sweep.
+        whether Ctrl-C stopped the sweep; ``df.attrs["builds"]`` sums what the processes
+        built while running the points (:data:`~acausal.solvers.counters.BUILD_COUNTS`
+        kinds: ``"compile"`` for C compilations, ``"functions"``, ``"integrator"``, ...).
 
     Raises
     ------
@@ -407,6 +454,7 @@ def sweep(problem_or_callable: DAEProblem | Callable[..., Any],
             token = uuid.uuid4().hex
             if isinstance(problem_or_callable, DAEProblem):
                 _ = problem_or_callable.uid  # computed once here, shipped with the problem
+                _prebuild(problem_or_callable, kwargs)
             blob = cloudpickle.dumps((problem_or_callable, metric, name, float(stop_time),
                                       kwargs))
             if executor is None or executor == "processes":
@@ -422,7 +470,7 @@ def sweep(problem_or_callable: DAEProblem | Callable[..., Any],
         bar.close()
 
     final = [rec if rec is not None else {"status": "interrupted", "error": "interrupted",
-                                          "metrics": {}, "wall_time": math.nan}
+                                          "metrics": {}, "wall_time": math.nan, "builds": {}}
              for rec in records]
     metric_cols: list[str] = []
     for rec in final:
@@ -442,4 +490,9 @@ def sweep(problem_or_callable: DAEProblem | Callable[..., Any],
                          name=keys[0] if keys else None)
     df = pd.DataFrame(data, index=index)
     df.attrs["interrupted"] = bool(interrupted)
+    builds: dict[str, int] = {}
+    for rec in final:
+        for kind, count in rec.get("builds", {}).items():
+            builds[kind] = builds.get(kind, 0) + count
+    df.attrs["builds"] = builds
     return df

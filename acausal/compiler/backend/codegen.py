@@ -27,6 +27,7 @@ from acausal.compiler.frontend.flat import FlatSystem, FlatVariable
 from acausal.compiler.gc_pause import gc_paused
 from acausal.compiler.structure.causal import CausalSystem
 from acausal.compiler.structure.graph import SymbolicGraph, located_equation, start_value
+from acausal.compiler.symbolic.external import substitute_forward
 from acausal.compiler.symbolic.solve import LINEAR_CONSTANT, LINEAR_PARAMETER, LINEAR_VARIABLE
 from acausal.errors import ModelDefinitionError
 from acausal.problem import DAEProblem, StructureConditions
@@ -110,7 +111,7 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
     n_init = len(init_res)
     exprs = ode + alg + out_exprs + init_res + ev_exprs
     if assigned_syms and exprs:
-        exprs = ca.substitute_inplace(assigned_syms, assigned_defs, exprs, False)[1]
+        exprs = substitute_forward(assigned_syms, assigned_defs, exprs)
     exprs = list(exprs)
     ode_e = exprs[:n_ode]
     alg_e = exprs[n_ode:n_ode + n_alg]

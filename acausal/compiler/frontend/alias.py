@@ -275,8 +275,12 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
         cand = np.flatnonzero(small)
         if not len(cand):
             break
-        ccols = np.unique(cols[np.repeat(small, deg)])
-        info = analyse(take(Rd, cand), take(U, ccols), t)
+        in_cand = np.repeat(small, deg)
+        ccols = np.unique(cols[in_cand])
+        # the candidates' incidence is a part of the one just computed
+        cpat = (np.concatenate(([0], np.cumsum(deg[cand]))).astype(np.int64),
+                np.searchsorted(ccols, cols[in_cand]).astype(np.int64))
+        info = analyse(take(Rd, cand), take(U, ccols), t, pattern=cpat)
         gvar = vidx[ccols[info.cols]]           # global variable of each candidate nonzero
         geq = eidx[cand]                          # global equation of each candidate row
         uf, used_eq, const_eq, values = _classify(info, gvar, is_der)
@@ -328,9 +332,15 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
             break
         # keep the equation origin of each alias for reports
         eq_for_var: dict[int, int] = {}
-        for le in sorted(used_eq):
-            for a in gvar[p[le]:p[le + 1]].tolist():
-                eq_for_var.setdefault(a, le)
+        if used_eq:  # the first used row (in row order) of each variable, vectorised
+            rows = np.array(sorted(used_eq), dtype=np.int64)
+            lens = p[rows + 1] - p[rows]
+            starts = np.repeat(p[rows] - np.cumsum(lens) + lens, lens)
+            nz = starts + np.arange(int(lens.sum()))
+            row_of = np.repeat(rows, lens)
+            var_of = gvar[nz]
+            _, first = np.unique(var_of, return_index=True)
+            eq_for_var = dict(zip(var_of[first].tolist(), row_of[first].tolist()))
         src = [int(geq[le]) if le is not None else
                (int(geq[eq_for_var[a]]) if a in eq_for_var else None)
                for a, le in zip(new_var, new_eq)]
@@ -388,8 +398,8 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
         for a in new_var:
             alive_v[a] = False
             prov.round_of[a] = r_now
-        for le in used_eq:
-            alive_e[geq[le]] = False
+        if used_eq:
+            alive_e[geq[np.fromiter(used_eq, dtype=np.int64, count=len(used_eq))]] = False
         # substitute into the remaining equations that contain an eliminated variable; only
         # these can have become simple, and only their unknowns need to be looked at next
         gone = np.zeros(len(variables), dtype=bool)

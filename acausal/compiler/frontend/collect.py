@@ -179,6 +179,11 @@ def collect_items(inst: Model, method: str, recorder: Recorder) -> CollectedItem
         return _collect(inst, method, recorder)
 
 
+#: ``(code, instruction offset) -> (file:line, class)`` of the yield statements met so far
+#: (a code object and an offset in it always mean the same line; kept for the process).
+_SOURCES: dict[tuple[Any, int], tuple[str, str]] = {}
+
+
 def _collect(inst: Model, method: str, recorder: Recorder) -> CollectedItems:
     out = CollectedItems()
     fn = getattr(type(inst), method)
@@ -199,8 +204,15 @@ def _collect(inst: Model, method: str, recorder: Recorder) -> CollectedItems:
                     break
                 frame = _innermost_frame(gen)
                 if frame is not None:
-                    src = f"{frame.f_code.co_filename}:{frame.f_lineno}"
-                    cls = _class_of(frame.f_code.co_qualname)
+                    # one line-table decode and one string per yield statement, not per item
+                    key = (frame.f_code, frame.f_lasti)
+                    hit = _SOURCES.get(key)
+                    if hit is None:
+                        if len(_SOURCES) > 50000:
+                            _SOURCES.clear()
+                        hit = _SOURCES[key] = (f"{frame.f_code.co_filename}:{frame.f_lineno}",
+                                               _class_of(frame.f_code.co_qualname))
+                    src, cls = hit
                 else:
                     src, cls = default_src, type(inst).__name__
                 _add_items(out, item, ctx, cls, src)
@@ -242,6 +254,9 @@ def _add_items(out: CollectedItems, item: Any, ctx: _Context, cls: str, src: str
     (an equation, an ``Eq``, a list of them, a when clause, an assert; ``connect()`` results
     and None are skipped)."""
     inst = ctx.inst
+    if type(item) is ca.SX and item.is_scalar() and item.op() == ca.OP_EQ:
+        _append(out, RawEquation(item.dep(0), item.dep(1), inst._path, cls, src), ctx)
+        return  # the common case: ``a == b`` of scalars
     if isinstance(item, Connection) or item is None:
         return
     if isinstance(item, (list, tuple)):
@@ -252,7 +267,10 @@ def _add_items(out: CollectedItems, item: Any, ctx: _Context, cls: str, src: str
         _add_hybrid(out, item, ctx, cls, src)
         return
     if isinstance(item, Equation):
-        lhs, rhs = ca.SX(item.lhs), ca.SX(item.rhs)
+        lhs, rhs = _as_sx(item.lhs), _as_sx(item.rhs)
+        if lhs.is_scalar() and rhs.is_scalar():
+            _append(out, RawEquation(lhs, rhs, inst._path, cls, src, item.name), ctx)
+            return
         if lhs.shape != rhs.shape and not (lhs.is_scalar() or rhs.is_scalar()):
             raise ModelDefinitionError(f"equation {item.name or ''} in {inst._path or '<top>'} "
                                        f"at {src}: shapes {lhs.shape} and {rhs.shape} differ")
@@ -274,6 +292,9 @@ def _add_items(out: CollectedItems, item: Any, ctx: _Context, cls: str, src: str
         item = item if isinstance(item, ca.SX) else ca.SX(item)
         elems = [item] if item.is_scalar() else ca.vertsplit(ca.vec(item))
         for e in elems:
+            if e.op() == ca.OP_EQ:  # the common case first: one CasADi call
+                _append(out, RawEquation(e.dep(0), e.dep(1), inst._path, cls, src), ctx)
+                continue
             if e.is_constant():
                 raise ModelDefinitionError(
                     f"equation in {inst._path or '<top>'} ({cls}) at {src} simplified to the "
@@ -287,6 +308,11 @@ def _add_items(out: CollectedItems, item: Any, ctx: _Context, cls: str, src: str
     raise ModelDefinitionError(
         f"{type(inst).__name__}.equations() of {inst._path or '<top>'} at {src} produced "
         f"{item!r} ({type(item).__name__}), which is not an equation or connect()")
+
+
+def _as_sx(x: Any) -> ca.SX:
+    """``x`` as an SX (an SX itself is returned: ``ca.SX(sx)`` costs ~80 µs in SWIG)."""
+    return x if type(x) is ca.SX else ca.SX(x)
 
 
 def _append(out: CollectedItems, eq: RawEquation, ctx: _Context) -> None:

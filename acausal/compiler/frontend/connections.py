@@ -35,8 +35,13 @@ from acausal.lang.recording import Connection, Recorder, recording
 STREAM_FLOW_EPS = 1e-10
 
 
+_ZERO = ca.SX(0)  # the right-hand side of every sum of flows (SX(0) costs ~10 µs each)
+
+
 def _sx(x) -> ca.SX:
-    return x if isinstance(x, ca.SX) else ca.SX(x)
+    if type(x) is ca.SX:
+        return x
+    return _ZERO if type(x) is int and x == 0 else ca.SX(x)
 
 
 def positive_part(x: ca.SX, eps: float = STREAM_FLOW_EPS) -> ca.SX:

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import contextlib
 import inspect
+import math
 import numbers
 import threading
 from collections.abc import Iterator, Mapping
@@ -49,6 +50,7 @@ from acausal.lang.components import Component, ComponentArray, Connector, Model
 from acausal.lang.declarations import (
     ArrayDecl,
     Constant,
+    Input,
     Parameter,
     StructuralParameter,
     Variable,
@@ -86,7 +88,9 @@ _fast = _FastOperators()
 def _fast_method(name: str, op: int, swap: bool) -> Any:
     """``SX.<name>`` that calls ``SX.binary(op, ...)`` for SX/float/int operands."""
     original = getattr(ca.SX, name)
-    binary = ca.SX.binary
+    # SWIG's own entry point when there is one (ca.SX.binary only forwards to it: one Python
+    # frame less per operation)
+    binary = getattr(getattr(ca, "_casadi", None), "SX_binary", None) or ca.SX.binary
 
     def method(self: ca.SX, other: Any) -> Any:
         if type(other) in _FAST_OPERANDS:
@@ -186,13 +190,48 @@ def _split_mods(inst: Component, mods: dict[str, Any]) -> tuple[dict[str, Any], 
     return local, nested
 
 
+def _member_plan(decls: dict[str, Any]) -> list[tuple[str, Any, int]]:
+    """The members of ``decls`` in creation order, each with its kind: 0 parameter, 1
+    constant, 2 variable, 3 component or array (structural parameters and other entries are
+    left out; they are set before ``setup()``). Parameters and constants come first, then
+    variables, then the rest, each in declaration order."""
+    ordered = sorted(decls.items(), key=lambda kv: kv[1]._order)
+    phase = {Parameter: 0, Constant: 0, Variable: 1}
+    ordered.sort(key=lambda kv: next((p for t, p in phase.items() if isinstance(kv[1], t)), 2))
+    plan = []
+    for name, d in ordered:
+        if isinstance(d, StructuralParameter):
+            continue
+        kind = (0 if isinstance(d, Parameter) else 1 if isinstance(d, Constant) else
+                2 if isinstance(d, Variable) else
+                3 if isinstance(d, (Component, ArrayDecl)) else -1)
+        if kind >= 0:
+            plan.append((name, d, kind))
+    return plan
+
+
+def _class_plan(cls: type) -> tuple[list[tuple[str, Any]], list[tuple[str, Any, int]]]:
+    """The structural parameters and the :func:`_member_plan` of ``cls``'s class-level
+    declarations, worked out once per class (kept on the class: elaborating a model with
+    thousands of instances of one class sorts its declarations once, not per instance)."""
+    cached = cls.__dict__.get("_elaboration_plan")
+    if cached is not None and cached[0] is cls._declarations:
+        return cached[1], cached[2]
+    decls = cls._declarations
+    structural = [(n, d) for n, d in decls.items() if isinstance(d, StructuralParameter)]
+    plan = _member_plan(decls)
+    type.__setattr__(cls, "_elaboration_plan", (decls, structural, plan))
+    return structural, plan
+
+
 def _elaborate_members(inst: Component, rec: Recorder, mods: dict[str, Any]) -> None:
     """Create the members of ``inst`` in declaration order: replaced plain attributes and
     structural parameters first, then ``setup()``, parameters and constants, variables, and
     sub-components; a modification that names nothing is an error."""
     cls = type(inst)
-    local, nested = _split_mods(inst, mods)
-    decls = dict(cls._declarations)
+    local, nested = _split_mods(inst, mods) if mods else ({}, {})
+    decls = cls._declarations
+    structural, plan = _class_plan(cls)
     used: set[str] = set()
     # plain (non-declaration) class attributes may be replaced, e.g. a medium object
     for key in list(local):
@@ -205,36 +244,43 @@ def _elaborate_members(inst: Component, rec: Recorder, mods: dict[str, Any]) -> 
         inst.__dict__[key] = _resolve_binding(inst, local[key])
         used.add(key)
     # structural parameters first: they may size arrays
-    for name, d in decls.items():
-        if isinstance(d, StructuralParameter):
-            value = local.get(name, d.default)
-            if name in local:
-                used.add(name)
-                value = _resolve_binding(inst, value)
-            if d.type is not None and not isinstance(value, d.type):
-                raise ParameterError(
-                    f"{inst._qual(name)}: expected {d.type.__name__}, got {value!r}",
-                    path=inst._qual(name), value=value)
-            inst.__dict__[name] = value
+    for name, d in structural:
+        value = local.get(name, d.default)
+        if name in local:
+            used.add(name)
+            value = _resolve_binding(inst, value)
+        if d.type is not None and not isinstance(value, d.type):
+            raise ParameterError(
+                f"{inst._qual(name)}: expected {d.type.__name__}, got {value!r}",
+                path=inst._qual(name), value=value)
+        inst.__dict__[name] = value
     inst.setup()
-    decls.update({k: v for k, v in inst.__dict__.get("_extra_decls", {}).items()})
-    ordered = sorted(decls.items(), key=lambda kv: kv[1]._order)
-    phase = {Parameter: 0, Constant: 0, Variable: 1}
-    ordered.sort(key=lambda kv: next((p for t, p in phase.items() if isinstance(kv[1], t)), 2))
-    for name, d in ordered:
-        if isinstance(d, StructuralParameter):
-            continue
-        if isinstance(d, Parameter):
+    extra = inst.__dict__.get("_extra_decls")
+    if extra:
+        decls = dict(decls)
+        decls.update(extra)
+        plan = _member_plan(decls)
+    units: list[tuple[str, Any]] = []  # (unit, shape) of each member: see below
+    for name, d, kind in plan:
+        if kind == 0:
             _make_parameter(inst, rec, name, d, local, used)
-        elif isinstance(d, Constant):
+            units.append((d.unit, d.shape))
+        elif kind == 1:
             if name in local:
                 raise ParameterError(f"{inst._qual(name)} is a Constant and cannot be "
                                      "modified", path=inst._qual(name))
             inst.__dict__[name] = _make_constant(inst, rec, name, d)
-        elif isinstance(d, Variable):
-            _make_variable(inst, rec, name, d, local, used, nested)
-        elif isinstance(d, (Component, ArrayDecl)):
+            units.append((getattr(d, "unit", ""), ()))
+        elif kind == 2:
+            d = _make_variable(inst, rec, name, d, local, used, nested)
+            units.append((d.unit, d.shape))
+        else:
             _make_child(inst, rec, name, d, local, nested, used)
+    # the units of the instance's own members, in order: with its class and its children's,
+    # the unit check's signature of the instance (components alike in it are checked once)
+    inst._unit_members = tuple(units)
+    if not local and not nested:
+        return
     unknown = [k for k in local if k not in used]
     unknown += [k for k in nested if k not in used]
     if unknown:
@@ -311,10 +357,12 @@ def _make_parameter(inst: Component, rec: Recorder, name: str, d: Parameter, loc
 
 
 def _make_variable(inst: Component, rec: Recorder, name: str, d: Variable, local: dict,
-                   used: set[str], nested: dict | None = None) -> None:
+                   used: set[str], nested: dict | None = None) -> Variable:
     """Create the variable ``name`` of ``inst`` (one symbol per element) with its
-    modified attributes; a connector's variables become its connection members."""
+    modified attributes; a connector's variables become its connection members. Returns
+    the declaration as modified."""
     full = inst._qual(name)
+    declared_input = isinstance(d, Input)  # as declared: what the local balance counts
     if nested and name in nested:
         used.add(name)
         with _modifying(full):
@@ -330,39 +378,46 @@ def _make_variable(inst: Component, rec: Recorder, name: str, d: Variable, local
                 d = m
             else:
                 d = d.copy_with(start=m)
+    discrete = d.kind == "discrete"
+    is_conn = isinstance(inst, Connector)
+    if discrete and is_conn:
+        raise ModelDefinitionError(f"{full} at {d._source}: a Discrete variable cannot be "
+                                   "a connector member")
     syms = []
-    for ename, idx in _element_names(full, d.shape):
+    shape = d.shape
+    for ename, idx in ([(full, ())] if shape == () else _element_names(full, shape)):
         s = ca.SX.sym(ename)
-        try:
-            start = _broadcast(d.start, d.shape, idx)
-        except ModelDefinitionError as exc:
-            raise ModelDefinitionError(f"start value of {full}: {exc}") from None
-        if start is not None and not isinstance(start, (ca.SX,)):
+        if shape == ():
+            start = d.start
+        else:
+            try:
+                start = _broadcast(d.start, shape, idx)
+            except ModelDefinitionError as exc:
+                raise ModelDefinitionError(f"start value of {full}: {exc}") from None
+        if start is not None and type(start) is not float and not isinstance(start, ca.SX):
             try:
                 start = float(start)
             except (TypeError, ValueError) as exc:
                 raise ParameterError(f"{ename}: start value {start!r} is not a number",
                                      path=ename, value=start) from exc
-        discrete = d.kind == "discrete"
-        if discrete and isinstance(inst, Connector):
-            raise ModelDefinitionError(f"{full} at {d._source}: a Discrete variable cannot be "
-                                       "a connector member")
         if discrete and start is None:
             start = 0.0
         info = {"role": "discrete" if discrete else "variable", "kind": d.kind,
                 "component": inst._path, "decl": d,
                 "name": ename, "start": start, "source": d._source, "member": name,
-                "connector": inst if isinstance(inst, Connector) else None}
+                "connector": inst if is_conn else None}
         rec.register(ename, s, info)
         if discrete:
             rec.discrete.add(ename)
         syms.append(s)
-        if isinstance(inst, Connector):
-            inst._conn_members.setdefault(name, {"decl": d, "symbols": []})
-            inst._conn_members[name]["symbols"].append(s)
-        else:
+        if not is_conn:
             inst._own_vars.append(ename)
-    inst.__dict__[name] = _assemble(syms, d.shape)
+    if is_conn and syms:
+        inst._conn_members[name] = {"decl": d, "symbols": list(syms)}
+    inst.__dict__[name] = _assemble(syms, shape)
+    if declared_input and not is_conn:
+        inst._n_input_vars = inst.__dict__.get("_n_input_vars", 0) + len(syms)
+    return d
 
 
 def _make_child(inst: Component, rec: Recorder, name: str, d: Any, local: dict, nested: dict,
@@ -459,6 +514,9 @@ def _check_param_value(full: str, value: Any, d: Parameter) -> np.ndarray:
             value = convert_value(value, d.unit, f"parameter {full}")
         except ValueError as exc:
             raise ParameterError(str(exc), path=full, value=value) from None
+    if d.shape == () and type(value) in (float, int) and math.isfinite(value) and (
+            d.min is None or value >= d.min) and (d.max is None or value <= d.max):
+        return np.float64(value)  # the common case, without numpy's checks
     if isinstance(value, bool) or isinstance(value, (str, bytes)) or value is None:
         raise ParameterError(f"parameter {full}: expected a number, got {value!r} "
                              f"({type(value).__name__})", path=full, value=value)

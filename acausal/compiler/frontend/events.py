@@ -236,9 +236,8 @@ def conditions_of_relations(flat: FlatSystem) -> FlatSystem:
     covers into a relation-free form.
     """
     eqs = flat.equations
-    smooth = flat.residuals().is_smooth()  # one C++ walk over all equations
-    cand = [] if smooth else [k for k, e in enumerate(eqs)
-                              if not (e.lhs.is_smooth() and e.rhs.is_smooth())]
+    col = flat.residuals()
+    cand = [] if col.is_smooth() else _non_smooth_rows(col)  # C++ walks, not one per equation
     dcand = [k for k, e in enumerate(flat.discrete_equations) if not e.rhs.is_smooth()]
     wconds = [(i, j, k) for i, w in enumerate(flat.whens) for j, br in enumerate(w.branches)
               for k, c in enumerate(br.conditions) if not ca.SX(c).is_smooth()]
@@ -285,6 +284,22 @@ def conditions_of_relations(flat: FlatSystem) -> FlatSystem:
             w.branches[j].conditions[k] = rewrite_relations(c, make)
     return replace(flat, equations=new_eqs, discrete_equations=new_deqs, whens=whens,
                    conditions=conds)
+
+
+def _non_smooth_rows(col: ca.SX, lo: int = 0, hi: int | None = None) -> list[int]:
+    """The rows of the residual column ``col`` (``lhs - rhs``, smooth exactly when both
+    sides are) in ``lo:hi`` that CasADi does not find smooth, ascending: halves are tested
+    whole and only a non-smooth half is split again, so a model with a few relations costs
+    a few dozen C++ walks instead of two CasADi calls per equation."""
+    hi = col.numel() if hi is None else hi
+    if hi - lo <= 16:
+        return [k for k in range(lo, hi) if not col[k].is_smooth()]
+    mid = (lo + hi) // 2
+    out = []
+    for a, b in ((lo, mid), (mid, hi)):
+        if not col[a:b].is_smooth():
+            out += _non_smooth_rows(col, a, b)
+    return out
 
 
 def _subst_condition(c: FlatCondition, syms: ca.SX, lits: ca.SX) -> FlatCondition:

@@ -27,7 +27,11 @@ from acausal.compiler.frontend.flat import (
     FlatVariable,
     _short,
 )
-from acausal.compiler.frontend.unit_check import check_units, substitute_constants
+from acausal.compiler.frontend.unit_check import (
+    check_units,
+    substitute_constants,
+    tree_units,
+)
 from acausal.compiler.gc_pause import gc_paused
 from acausal.errors import BalanceError
 from acausal.lang.components import Component, Connector, Model
@@ -74,7 +78,7 @@ def flatten(model: Component | type, overrides: Mapping[str, Any] | None = None,
                       asserts=list(el.asserts))
     constants = [(i["symbol"], i["value"], i["decl"].unit, n, i.get("source", ""))
                  for n, i in rec.by_name.items() if i["role"] == "constant"]
-    check_units(flat, units, constants)
+    check_units(flat, units, constants, tree_units(top) if units != "off" else None)
     if constants:
         substitute_constants(flat, [c[0] for c in constants], [c[1] for c in constants])
     flat.balance = local_balance(top, el.per_component, conn.per_level_count)
@@ -139,12 +143,13 @@ def _collect_symbols(rec: Recorder, top_inputs: set[str]
             d = info.get("decl")
             if role == "variable":
                 start = info["start"]
-                fv = FlatVariable(
+                fv = FlatVariable(  # positional: the dataclass's field order
                     name, info["symbol"], d.kind, info["component"], info.get("source", ""),
-                    start=start if not isinstance(start, ca.SX) else None,
-                    fixed=bool(d.fixed), nominal=d.nominal, unit=d.unit, min=d.min, max=d.max,
-                    state_priority=d.state_priority, start_given=start is not None)
-                if name in top_inputs:
+                    start if start is None or type(start) is float
+                    or not isinstance(start, ca.SX) else None,
+                    bool(d.fixed), d.nominal, d.unit, d.min, d.max, d.state_priority, None,
+                    start is not None)
+                if top_inputs and name in top_inputs:
                     inputs.append(fv)
                     continue
             elif role == "derivative":
@@ -170,6 +175,14 @@ def local_balance(top: Model, per_comp_eqs: dict[str, int],
     its sub-components' connectors (which it must determine through connections).
     """
     out = []
+    counts: dict[int, tuple[int, int]] = {}  # per connector (each is met twice)
+
+    def conn_counts(ch: Connector) -> tuple[int, int]:
+        hit = counts.get(id(ch))
+        if hit is None:
+            hit = counts[id(ch)] = _connector_counts(ch)
+        return hit
+
     for c in walk(top):
         if not isinstance(c, Model):
             continue
@@ -178,19 +191,19 @@ def local_balance(top: Model, per_comp_eqs: dict[str, int],
         exempt = False
         for ch in c._children:
             if isinstance(ch, Connector):
-                n_all, n_fi = _connector_counts(ch)
+                n_all, n_fi = conn_counts(ch)
                 own_conn += n_all
                 own_fi += n_fi
                 exempt |= bool(getattr(ch, "_overdetermined", False))
             else:
                 for g in ch._children:
                     if isinstance(g, Connector):
-                        sub_fi += _connector_counts(g)[1]
+                        sub_fi += conn_counts(g)[1]
                         exempt |= bool(getattr(g, "_overdetermined", False))
                 # a sub-component's own Input variables are determined at this level
-                sub_fi += sum(1 for n in ch._own_vars if _is_input_var(ch, n))
+                sub_fi += _n_inputs(ch)
         # own Input variables declared directly in the model are given from outside
-        n_inputs_own = sum(1 for n in c._own_vars if _is_input_var(c, n))
+        n_inputs_own = _n_inputs(c)
         n_eq = per_comp_eqs.get(c._path, 0) + per_level_count.get(c._path, 0)
         n_unknown = own_vars - n_inputs_own + own_conn - own_fi + sub_fi
         out.append({"component": c._path, "cls": type(c).__name__,
@@ -200,6 +213,15 @@ def local_balance(top: Model, per_comp_eqs: dict[str, int],
                     "connection_equations": per_level_count.get(c._path, 0),
                     "own_variables": own_vars})
     return out
+
+
+def _n_inputs(c: Model) -> int:
+    """How many of ``c``'s own scalar variables are declared ``Input`` (counted by
+    elaboration; found from the names for an instance it did not count)."""
+    n = c.__dict__.get("_n_input_vars")
+    if n is not None or "_unit_members" in c.__dict__:
+        return n or 0
+    return sum(1 for n in c._own_vars if _is_input_var(c, n))
 
 
 def _is_input_var(c: Model, name: str) -> bool:

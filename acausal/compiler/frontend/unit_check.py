@@ -36,9 +36,10 @@ import casadi as ca
 
 from acausal.compiler.frontend.flat import _short, short_expression, source_text
 from acausal.errors import UnitError, UnitWarning
+from acausal.lang.components import Component, Connector
 from acausal.units import ZERO, format_dims, parse_unit
 
-__all__ = ["check_units", "substitute_constants", "UNIT_MODES"]
+__all__ = ["check_units", "substitute_constants", "tree_units", "TreeUnits", "UNIT_MODES"]
 
 UNIT_MODES = ("error", "warn", "off")
 _TIME = (0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
@@ -103,12 +104,98 @@ def substitute_constants(flat: Any, symbols: list[Any], values: list[float]) -> 
 _LIT = "literal"
 
 
+class TreeUnits:
+    """What the instance tree says about units, per instance rather than per scalar.
+
+    ``signature``: per instance path, an integer equal for two instances exactly when they
+    are of one class, their own members have the same units and shapes in the same order
+    and their children have equal signatures (so their subtrees declare the same units);
+    ``suffixes``: per connector path, its members' scalar name suffixes (``.v``, ``.h[0]``);
+    ``units``: every unit string declared in the tree. Built by :func:`tree_units` from the
+    ``_unit_members`` elaboration leaves on each instance.
+    """
+
+    def __init__(self, signature: dict[str, int], suffixes: dict[str, list[str]],
+                 units: set[str]) -> None:
+        self.signature = signature
+        self.suffixes = suffixes
+        self.units = units
+
+
+def tree_units(top: Component) -> TreeUnits:
+    """The :class:`TreeUnits` of the elaborated instance tree rooted at ``top`` (one visit
+    per instance, children before parents; equal subtrees are numbered through one
+    dictionary, and connectors alike share one suffix list)."""
+    keys: dict[tuple, int] = {}
+    signature: dict[str, int] = {}
+    suffixes: dict[str, list[str]] = {}
+    members: dict[tuple, int] = {}
+    shared: dict[tuple, list[str]] = {}
+    units: set[str] = set()
+    order = [top]
+    i = 0
+    while i < len(order):  # breadth first: every parent before its children
+        order.extend(order[i]._children)
+        i += 1
+    sig_of: dict[int, int] = {}
+    for c in reversed(order):
+        own = c.__dict__.get("_unit_members", ())
+        m = members.get(own)
+        if m is None:
+            m = members[own] = len(members)
+            units.update(u for u, _ in own if u)
+        key = (type(c), m, tuple([sig_of[id(ch)] for ch in c._children]))
+        s = keys.get(key)
+        if s is None:
+            s = keys[key] = len(keys)
+        sig_of[id(c)] = signature[c._path] = s
+        if isinstance(c, Connector):
+            skey = (type(c), m) if "_extra_decls" not in c.__dict__ else None
+            sfx = shared.get(skey) if skey is not None else None
+            if sfx is None:
+                sfx = [f".{e}" for name, mm in c._conn_members.items()
+                       for e in _scalar_names(name, mm["decl"].shape)]
+                if skey is not None:
+                    shared[skey] = sfx
+            suffixes[c._path] = sfx
+    return TreeUnits(signature, suffixes, units)
+
+
+def _scalar_names(name: str, shape: tuple[int, ...]) -> list[str]:
+    """The scalar names of a member as elaboration makes them (``x``, ``r[0]``,
+    ``R[1,2]``)."""
+    if shape == ():
+        return [name]
+    if len(shape) == 1:
+        return [f"{name}[{i}]" for i in range(shape[0])]
+    return [f"{name}[{i},{j}]" for i in range(shape[0]) for j in range(shape[1])]
+
+
+class _Lazy(dict):
+    """A table filled on first look-up by ``fill(key)`` (``get`` included)."""
+
+    def __init__(self, fill: Any, initial: dict[str, Any]) -> None:
+        super().__init__(initial)
+        self._fill = fill
+
+    def __missing__(self, key: str) -> Any:
+        value = self[key] = self._fill(key)
+        return value
+
+    def get(self, key: str, default: Any = None) -> Any:
+        value = self[key]
+        return default if value is None else value
+
+
 def check_units(flat: Any, mode: str = "error",
-                constants: Iterable[tuple[Any, float, str, str, str]] = ()) -> list[str]:
+                constants: Iterable[tuple[Any, float, str, str, str]] = (),
+                tree: TreeUnits | None = None) -> list[str]:
     """Check the units and dimensions of a flat system (see the module docstring).
 
     ``constants``: ``(symbol, value, unit, name, source)`` of the constants with units
     (still symbols in ``flat``; :func:`substitute_constants` replaces them afterwards).
+    ``tree``: the instance tree's units (:func:`tree_units`); with it, the units of the
+    symbols are looked up when an equation needs them instead of for every variable.
 
     Returns the findings (one line each); raises :class:`~acausal.errors.UnitError` when
     ``mode`` is ``"error"`` and there are any, warns with
@@ -118,7 +205,7 @@ def check_units(flat: Any, mode: str = "error",
         raise UnitError(f"units={mode!r}: expected one of {', '.join(UNIT_MODES)}")
     if mode == "off":
         return []
-    checker = _Checker(flat, constants)
+    checker = _Checker(flat, constants, tree)
     problems = checker.run()
     if problems and mode == "error":
         shown = problems[:12]
@@ -138,13 +225,16 @@ def _where(component: str, source: str) -> str:
 class _Checker:
     """One unit check of a flat system: the units of its symbols, then every walk."""
 
-    def __init__(self, flat: Any, constants: Iterable[tuple[Any, float, str, str, str]] = ()
-                 ) -> None:
+    def __init__(self, flat: Any, constants: Iterable[tuple[Any, float, str, str, str]] = (),
+                 tree: TreeUnits | None = None) -> None:
         self.flat = flat
         self.problems: list[str] = []
         self._parsed: dict[str, Any] = {}
         self._memo: dict[int, Any] = {}  # unit value of each walked node, by element hash
-        self._declared_units(flat)
+        if tree is not None and self._all_parse(tree.units):
+            self._tree_units(flat, tree)
+        else:  # no tree, or a unit to report for each declaration using it
+            self._declared_units(flat)
         for symbol, _, unit, name, source in constants:
             self.by_name[symbol.name()] = self._parse(unit, f"constant {name}", source)
 
@@ -165,6 +255,51 @@ class _Checker:
             return None
         val = self._parsed[text] = (u.dims, u.scale)
         return val
+
+    def _all_parse(self, units: Iterable[str]) -> bool:
+        """Whether every unit string in ``units`` parses (kept parsed)."""
+        for text in units:
+            if text not in self._parsed:
+                try:
+                    u = parse_unit(text)
+                except ValueError:
+                    return False
+                self._parsed[text] = (u.dims, u.scale)
+        return True
+
+    def _tree_units(self, flat: Any, tree: TreeUnits) -> None:
+        """What :meth:`_declared_units` makes, from the instance tree: signatures and
+        connector suffixes per instance, and the symbols' units by name on first look-up."""
+        records: dict[str, Any] = dict(flat._par_by_name)
+        records.update((v.name, v) for v in list(flat.inputs) + list(flat.discrete))
+        records.update(flat._by_name)
+        pre = flat.pre_symbols
+
+        def unit_value(name: str) -> Any:
+            v = records.get(name)
+            if v is None:
+                if name.startswith("pre(") and name[4:-1] in pre:
+                    return self.by_name.get(name[4:-1])
+                return None
+            if getattr(v, "kind", "") == "derivative":
+                base = self.by_name.get(v.derivative_of or "")
+                return None if base is None else (_sub(base[0], _TIME), base[1])
+            if not v.unit:
+                return None
+            hit = self._parsed.get(v.unit)
+            return hit if hit is not None else self._parse(v.unit, f"variable {name}", v.source)
+
+        def unit_string(name: str) -> str:
+            v = records.get(name)
+            return "" if v is None or getattr(v, "kind", "") == "derivative" else v.unit
+
+        self.by_name = _Lazy(unit_value, {"time": (_TIME, 1.0)})
+        self.unit_of = _Lazy(unit_string, {})
+        in_sets = {c for members in flat.connection_sets for c in members}
+        self.members_of = {c: sfx for c, sfx in tree.suffixes.items() if c in in_sets}
+        self.signature = tree.signature
+        self.by_hash = {x.symbol.element_hash(): _LIT for x in list(flat.flags) +
+                        list(flat.conditions)}
 
     def _declared_units(self, flat: Any) -> None:
         """The unit value of every symbol by name (variables, derivatives, parameters,
@@ -318,7 +453,7 @@ class _Checker:
         """The unit value of a scalar SX expression: iterative, each node once for the whole
         check (equations share subexpressions: the medium's functions of one temperature);
         a contradiction inside a shared node is reported with the first equation using it."""
-        sx = ca.SX(expr)
+        sx = expr if type(expr) is ca.SX else ca.SX(expr)
         if sx.numel() != 1:
             return None
         memo, by_hash, by_name = self._memo, self.by_hash, self.by_name

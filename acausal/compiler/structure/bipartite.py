@@ -269,7 +269,7 @@ class Structure:
             list(self.var_to_diff),
             list(self.eq_to_diff),
             list(self.var_names),
-            list(self.eq_names),
+            self.eq_names.copy(),  # a list, or graph.EquationNames (printed when read)
         )
 
     def validate(self) -> None:

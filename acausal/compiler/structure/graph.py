@@ -15,7 +15,7 @@ A graph is a value: :func:`build_graph` makes one, and a pass that changes equat
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import Any
@@ -428,7 +428,7 @@ def build_graph(reduced: AliasResult, t: ca.SX, *, variable_coefficients: bool =
     inc, solv, coefs, kinds, deps = _edges(info, residuals, symbols,
                                            np.arange(len(symbols)), variable_coefficients,
                                            param_zero, _start_values(variables))
-    eq_names = [_eq_name(o) for o in origins]
+    eq_names = EquationNames(origins)
     struct = Structure(len(variables), inc, solv, var_to_diff, [UNMATCHED] * len(residuals),
                        names, eq_names)
     return SymbolicGraph(struct, symbols, variables, residuals, origins, coefs, kinds, t,
@@ -453,6 +453,61 @@ def _start_values(variables: Sequence[FlatVariable]) -> np.ndarray:
 
 def _eq_name(o: FlatEquation) -> str:
     return f"{o.lhs} == {o.rhs}"
+
+
+class EquationNames:
+    """The names of a graph's equations (``lhs == rhs`` as CasADi prints them), each
+    printed when it is first read: the passes name equations only in messages, and printing
+    every one costs two CasADi prints per equation (seconds at 10^5 equations). A list of
+    strings otherwise (index, slice, iterate, assign, append, copy); pickles as one."""
+
+    __slots__ = ("_origins", "_names")
+
+    def __init__(self, origins: Sequence[FlatEquation], names: list[str | None] | None = None
+                 ) -> None:
+        self._origins = origins
+        self._names: list[str | None] = [None] * len(origins) if names is None else names
+
+    def _name(self, i: int) -> str:
+        name = self._names[i]
+        if name is None:
+            name = self._names[i] = _eq_name(self._origins[i])
+        return name
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def __getitem__(self, i: int | slice) -> Any:
+        if isinstance(i, slice):
+            return [self._name(k) for k in range(len(self._names))[i]]
+        n = len(self._names)
+        if not -n <= i < n:
+            raise IndexError("equation name index out of range")
+        return self._name(i + n if i < 0 else i)
+
+    def __setitem__(self, i: int, name: str) -> None:
+        self._names[i] = name
+
+    def __iter__(self) -> Iterator[str]:
+        return (self._name(k) for k in range(len(self._names)))
+
+    def __eq__(self, other: object) -> bool:
+        return list(self) == list(other) if isinstance(other, (list, EquationNames)) else \
+            NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]  # mutable, like a list
+
+    def append(self, name: str) -> None:
+        self._names.append(name)
+
+    def copy(self) -> EquationNames:
+        return EquationNames(self._origins, list(self._names))
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (list, (list(self),))
+
+    def __repr__(self) -> str:
+        return repr(list(self))
 
 
 def located_origin(o: FlatEquation, text: str = "") -> Located:

@@ -121,11 +121,44 @@ class LinearInfo:
                 for c, v in zip(self.coef_is_const.tolist(), self.coef_value.tolist())]
 
 
+#: Rows from which :func:`sparsity` separates the dense rows first.
+_SPLIT_ROWS = 100000
+
+
 def sparsity(residuals: ca.SX, unknowns: ca.SX) -> tuple[np.ndarray, np.ndarray]:
-    """CSR incidence (row pointer, columns) of ``residuals`` in ``unknowns``."""
+    """CSR incidence (row pointer, columns) of ``residuals`` in ``unknowns``.
+
+    CasADi colours the whole pattern at once: one dense row (the flows meeting at a ground)
+    makes forward sweeps, one dense column (its potential) reverse sweeps, as many as the
+    system is large, and the cost grows with the square of the size (1.9 s at 240k rows and
+    unknowns, 15 s at 360k). From :data:`_SPLIT_ROWS` rows the dense rows are found first
+    (the unknowns folded into 64 groups: one cheap pattern); the other rows take forward
+    sweeps, the dense ones reverse sweeps. The pattern is the same."""
     if residuals.numel() == 0 or unknowns.numel() == 0:
         return np.zeros(residuals.numel() + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    return _csr(ca.jacobian_sparsity(residuals, unknowns))
+    if residuals.numel() < _SPLIT_ROWS:
+        return _csr(ca.jacobian_sparsity(residuals, unknowns))
+    m, n = residuals.numel(), unknowns.numel()
+    k = min(64, n)
+    z = ca.SX.sym("z", k)
+    fold = ca.DM(ca.Sparsity.triplet(n, k, list(range(n)), (np.arange(n) % k).tolist()), 1.0)
+    f = ca.Function("residuals", [unknowns], [residuals], {"allow_free": True})
+    groups = np.diff(_csr(ca.jacobian_sparsity(f(ca.mtimes(fold, z)), z))[0])
+    dense = groups >= min(16, k)
+    rows: list[np.ndarray] = []
+    cols: list[np.ndarray] = []
+    for idx, weight in ((np.flatnonzero(~dense), 0.0), (np.flatnonzero(dense), 1.0)):
+        if not len(idx):
+            continue
+        part = ca.Function("part", [unknowns], [take(residuals, idx)],
+                           {"allow_free": True, "ad_weight_sp": weight}).sparsity_jac(0, 0)
+        r, c = part.get_triplet()
+        rows.append(idx[np.asarray(r, dtype=np.int64)])
+        cols.append(np.asarray(c, dtype=np.int64))
+    r_all, c_all = np.concatenate(rows), np.concatenate(cols)
+    order = np.lexsort((c_all, r_all))
+    r_all, c_all = r_all[order], c_all[order]
+    return np.concatenate(([0], np.cumsum(np.bincount(r_all, minlength=m)))).astype(np.int64), c_all
 
 
 def _jacobian_nonzeros(residuals: ca.SX, unknowns: ca.SX, indptr: np.ndarray,
@@ -160,11 +193,13 @@ def _jacobian_nonzeros(residuals: ca.SX, unknowns: ca.SX, indptr: np.ndarray,
     return ca.vertcat(*parts) if parts else ca.SX(0, 1)
 
 
-def analyse(residuals: ca.SX, unknowns: ca.SX, t: ca.SX) -> LinearInfo:
-    """Jacobian-based incidence/coefficients of ``residuals`` w.r.t. ``unknowns``."""
+def analyse(residuals: ca.SX, unknowns: ca.SX, t: ca.SX,
+            pattern: tuple[np.ndarray, np.ndarray] | None = None) -> LinearInfo:
+    """Jacobian-based incidence/coefficients of ``residuals`` w.r.t. ``unknowns``
+    (``pattern``: their CSR incidence, when the caller has it already)."""
     n_eq = residuals.numel()
     n_var = unknowns.numel()
-    indptr, cols = sparsity(residuals, unknowns)
+    indptr, cols = pattern if pattern is not None else sparsity(residuals, unknowns)
     nz = _jacobian_nonzeros(residuals, unknowns, indptr, cols) if len(cols) else ca.SX(0, 1)
     coef_is_const, coef_value = constant_values(nz)
     # only non-constant coefficients can depend on unknowns or time (most are ±1)

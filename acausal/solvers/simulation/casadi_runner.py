@@ -32,19 +32,25 @@ __all__ = ["casadi_options", "run_casadi"]
 
 def casadi_options(solver: str, rtol: float, atol: float, max_step: float | None,
                    max_steps: int | None, extra: Mapping[str, Any] | None,
-                   dt: float) -> dict[str, Any]:
+                   dt: float, *, linear_solver: str = "csparse") -> dict[str, Any]:
     """The options of a CasADi integrator (`solver` ``"idas"`` or ``"cvodes"``) in the
     normalized time of the oracles, where one output interval `dt` is one time unit;
-    `extra` (the user's ``solver_options``) overrides them."""
+    `extra` (the user's ``solver_options``) overrides them. `linear_solver` is IDAS's
+    (:attr:`ProblemFunctions.idas_linear_solver
+    <acausal.solvers.problem_functions.ProblemFunctions.idas_linear_solver>` chooses it for
+    a problem)."""
     # CVODES with disable_internal_warnings also drops its error messages ("At t = ...",
     # where it stopped), so only IDAS gets it; the noise is filtered in pass_on instead.
     opts: dict[str, Any] = {"abstol": float(atol), "reltol": float(rtol),
                             "show_eval_warnings": False,
                             "disable_internal_warnings": solver == "idas"}
     if solver == "idas":
-        # Sparse LU: as fast as CasADi's default QR on small models, about ten times faster
-        # on DAEs with many algebraic variables (1000 torn springs: 0.08 s against 0.7 s).
-        opts["linear_solver"] = "csparse"
+        # Sparse LU by default: as fast as CasADi's QR on small models, about ten times
+        # faster on DAEs with many algebraic variables (1000 torn springs: 0.08 s against
+        # 0.7 s). solver_options={"linear_solver": "auto"} takes the problem's choice (QR
+        # where it does not fill in); it is not the default because it changes IDAS's
+        # rounding, and the two-valve cycle's period moves by 0.1-1 % with it.
+        opts["linear_solver"] = linear_solver
         # Error test on the states only. For an index-1 DAE z follows from x; IDAS starts
         # with dz/dt = 0, and with tight tolerances the error test on z then fails at t0
         # for every step size (two inductors in series driven by a sine, rtol = 1e-10).

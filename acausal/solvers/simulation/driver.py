@@ -294,8 +294,11 @@ def simulate(problem: DAEProblem, stop_time: float, solver: str = "idas", *,
         if problem.n_x == 0:
             _run_algebraic(fns, g, zs, pv, r, bar, watch)
         elif solver in ("idas", "cvodes"):
-            opts = casadi_options(solver, rtol, atol, max_step, max_steps,
-                                  solver_options, g.dt)
+            extra = dict(solver_options or {})
+            if extra.get("linear_solver") == "auto":  # the problem's choice, opt-in
+                extra["linear_solver"] = (fns.idas_linear_solver if solver == "idas"
+                                          else "csparse")
+            opts = casadi_options(solver, rtol, atol, max_step, max_steps, extra, g.dt)
             run_casadi(fns, solver, g, xs, zs, pv, problem.x_nominal, opts, r,
                        chunk_wall_time, max_wall_time, bar, t_start, watch)
         else:

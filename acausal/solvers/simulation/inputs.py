@@ -412,16 +412,7 @@ def polish_rows(fns: ProblemFunctions, time: np.ndarray, X: np.ndarray, P: np.nd
                 Z: np.ndarray) -> np.ndarray:
     """:meth:`ProblemFunctions.polish_z` with one parameter vector per row (`P`, shape
     ``(n, n_p)``, original problem): z re-solved at every output point from `Z`."""
-    n = len(time)
-    if fns.nz == 0 or n == 0:
-        return Z
-    with np.errstate(all="ignore"):
-        out = np.asarray(fns.z_solver.map(n, "serial")(
-            np.asarray(Z, float).T, np.asarray(time, float)[None, :], np.asarray(X, float).T,
-            np.asarray(P, float).T).full()).T.reshape(n, fns.nz)
-    bad = ~np.all(np.isfinite(out), axis=1)
-    out[bad] = np.asarray(Z)[bad]
-    return out
+    return fns.polish_z(time, X, P, Z)
 
 
 def z_rows(fns: ProblemFunctions, time: np.ndarray, X: np.ndarray, P: np.ndarray,
