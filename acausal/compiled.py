@@ -235,8 +235,9 @@ class CompiledModel:
 
     def export_fmu(self, path: str | Path, kind: str = "me", fmi_version: str = "2.0",
                    **kwargs: Any) -> Path:
-        """Write the model as an FMI 2.0 FMU (``kind`` "me", "cs" or "both"); see
-        :func:`acausal.fmi.export_fmu` and ``docs/fmi.md``."""
+        """Write the model as an FMU: FMI 2.0 (``kind`` "me", "cs" or "both") or FMI 3.0
+        Model Exchange (``fmi_version="3.0"``); see :func:`acausal.fmi.export_fmu` and
+        ``docs/fmi.md``."""
         from acausal.fmi import export_fmu
 
         return export_fmu(self, path, kind=kind, fmi_version=fmi_version, **kwargs)

@@ -33,7 +33,7 @@ import numpy as np
 from acausal.errors import ParameterError, close_names, did_you_mean
 from acausal.units import convert_value
 
-__all__ = ["DAEProblem", "EventData", "StateSetData", "StructureConditions"]
+__all__ = ["DAEProblem", "EventData", "ScalarOutputs", "StateSetData", "StructureConditions"]
 
 
 @dataclass(eq=False, repr=False)
@@ -217,6 +217,17 @@ def _as_column(value: Any, what: str) -> ca.SX:
 def _split(column: ca.SX) -> list[ca.SX]:
     """The entries of an SX column as scalars (one call, not one indexing per entry)."""
     return ca.vertsplit(column) if column.numel() else []
+
+
+class ScalarOutputs(dict):
+    """``DAEProblem.outputs`` as the code generator builds it: str keys, and values that
+    are the scalar entries of the column ``column``, in order (its ``vertsplit``, and the
+    parameter symbols it ends with). :class:`DAEProblem` then takes the column as it is,
+    instead of concatenating the values again to check them (three conversions of every
+    output between Python and CasADi, a second at 10^5 outputs). ``column`` None (or not of one
+    entry per key): checked like any other mapping."""
+
+    column: ca.SX | None = None
 
 
 def _scalar_outputs(given: dict[Any, Any]) -> tuple[dict[str, ca.SX], ca.SX]:
@@ -408,7 +419,13 @@ class DAEProblem:
         self.x_nominal = nominal
         self.z_start = _as_array(self.z_start, nz, "z_start")
 
-        outputs, column = _scalar_outputs(dict(self.outputs))
+        given = self.outputs
+        column = given.column if type(given) is ScalarOutputs else None
+        if (column is not None and type(column) is ca.SX and column.shape == (len(given), 1)
+                and all(type(k) is str for k in given)):
+            outputs = dict(given)
+        else:
+            outputs, column = _scalar_outputs(dict(given))
         extra: list[ca.SX] = []   # the defaults, in the order they are added
         for n, xi, di in zip(self.x_names, _split(self.x), _split(self.ode)):
             for key, expr in ((n, xi), (f"der({n})", di)):

@@ -409,13 +409,13 @@ def test_co_simulation_solver_is_stiff_and_of_order_four(tmp_path):
 
 @pytest.mark.slow
 def test_oscillation_case_co_simulation_matches_acausal(tmp_path):
-    """The two-valve oscillation case (140 states, stick-slip limit cycle) over 10 s: the
+    """The two-valve oscillation case (140 states, stick-slip oscillation) over 10 s: the
     Co-Simulation FMU (RODAS4 at rtol 1e-6) against acausal's IDAS (rtol 1e-9) within 1e-3
     relative (absolute floor 1e-3 of the largest magnitude, 1e-12 for a variable that is
     zero up to roundoff) on every output (the states), their derivatives and the linkage's
     accelerations, the most sensitive variables of the model (measured: 0.44 of the
-    tolerance on all 1719 variables, docs/fmi.md). The export takes 3-5 minutes on a
-    loaded 2-core machine, the FMU's run 0.5 (make test-slow)."""
+    tolerance on all 1719 variables, docs/fmi.md). The whole test takes about 50 s, most of
+    it the FMU's C build (make test-slow; the quick form is tests/test_fmi_srpv.py)."""
     import sys
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ctypes
 import subprocess
+import sys
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -258,14 +259,28 @@ def test_continuous_states_derivatives_and_fmu_state(build, tmp_path):
     m.freeInstance()
 
 
-def test_bouncing_ball_events_in_fmi3_model_exchange(build):
+def test_bouncing_ball_events_in_fmi3_model_exchange(build, tmp_path):
     """A hybrid model: the event indicators are Float64 variables named by EventIndicator
-    elements; FMPy's FMI 3.0 run matches the closed form of the parabolas (1e-6 m), the
-    first impact at sqrt(2 h / g) with the rebound -e pre(v), and acausal's own run."""
+    elements (at the start h = 1, v = 0: the indicator of ``h <= 0`` is -|h| = -1, that of
+    ``v <= 0`` positive, the relation holding); FMPy's FMI 3.0 run matches the closed form
+    of the parabolas (1e-6 m), the first impact at sqrt(2 h / g) with the rebound -e
+    pre(v), and acausal's own run."""
+    from fmpy.fmi1 import FMICallException
+
     model, fmu = build["ball"]
     md = fmpy.read_model_description(str(fmu))
     assert md.numberOfEventIndicators == 2 and len(md.eventIndicators) == 2
     assert all(e.variable.name.startswith("_event_indicator_") for e in md.eventIndicators)
+    m, vr = _instance(fmu, tmp_path)
+    ind = [e.variable.valueReference for e in md.eventIndicators]
+    got = m.getFloat64(ind)
+    g = (ctypes.c_double * 2)()
+    m.getEventIndicators(g, 2)
+    assert got == list(g) and got[0] == -1.0 and got[1] > 0.0
+    with pytest.raises(FMICallException):
+        m.setFloat64(ind[:1], [0.0])
+    m.terminate()
+    m.freeInstance()
     names = ["h", "v", "der(h)", "der(v)", "flying", "impact", "v_new"]
     res = fmpy.simulate_fmu(str(fmu), stop_time=2.5, output_interval=0.01,
                             relative_tolerance=1e-9, output=names, record_events=False)
@@ -300,7 +315,9 @@ def test_sources_rebuild_from_the_build_description(build, tmp_path):
     dll.fmi3GetVersion.restype = ctypes.c_char_p
     assert dll.fmi3GetVersion() == b"3.0"
     shipped = ctypes.CDLL(str(next(tmp_path.glob("binaries/*/RC.so"))))
-    assert hasattr(shipped, "fmi3GetFloat64") and not hasattr(shipped, "fmi2GetReal")
+    assert hasattr(shipped, "fmi3GetFloat64")
+    if sys.platform.startswith("linux"):   # the linker version script (GNU ld)
+        assert not hasattr(shipped, "fmi2GetReal")
 
 
 def test_fmi3_co_simulation_and_unknown_versions_are_option_errors(tmp_path):

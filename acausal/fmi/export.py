@@ -32,13 +32,13 @@ import hashlib
 import os
 import platform
 import re
-import shlex
 import shutil
 import subprocess
 import sys
 import tempfile
 import uuid
 import zipfile
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +49,7 @@ from acausal.errors import FMUExportError, OptionError, optional_import
 from acausal.fmi.model_description import FmuVariable, fmu_variables, model_description_xml
 from acausal.fmi.model_description3 import build_description_xml, model_description3_xml
 from acausal.problem import DAEProblem
+from acausal.solvers.c_build import compiler_flags, unit_flags
 from acausal.solvers.initialization import _InitSystem, initialize
 
 __all__ = ["export_fmu", "fmi_headers"]
@@ -349,34 +350,57 @@ def _c_compiler() -> str:
     return cc
 
 
-def _compile(cc: str, sources: Path, obj_dir: Path, lib: Path, files: list[str],
-             link_flags: tuple[str, ...] = ()) -> None:
-    """Compile each file to an object (as many at once as there are cores), then link.
+_NOT_IN_THE_LOOP = frozenset({"acfmu_init_res.c", "acfmu_init_jac.c", "acfmu_alg_fwd.c",
+                              "acfmu_out_fwd.c"})
+"""The generated files no integrator evaluates during the integration: the initialization
+(once per ``fmi2ExitInitializationMode``) and the directional derivatives (on request). A
+long one is compiled with the derivative flags of :func:`acausal.solvers.c_build.
+unit_flags`. The Co-Simulation Jacobians ``acfmu_jac`` are not among them: RODAS4
+evaluates them at every step, and at ``-O0`` (measured, the oscillation case with 10 cells
+per pipe, GCC 12) they save 14 s of compiler CPU (8.6 s instead of 22.6) but cost every
+10-s Co-Simulation run 11 % (17.8 s of CPU instead of 16.0)."""
 
-    The flags are ``$ACAUSAL_FMU_CFLAGS`` (default ``-O1``: on generated model code it
-    compiles about twice as fast as ``-O2``; see :mod:`acausal.solvers.c_build`)."""
-    flags = shlex.split(os.environ.get("ACAUSAL_FMU_CFLAGS", "-O1"))
+
+def _compile(cc: str, sources: Path, obj_dir: Path, lib: Path, files: list[str],
+             link_flags: tuple[str, ...] = (), unused: frozenset[str] = frozenset()) -> None:
+    """Compile each file to an object (as many at once as there are cores, the longest
+    first), then link.
+
+    The flags are those of acausal's own C builds (:func:`acausal.solvers.c_build.
+    compiler_flags` and :func:`~acausal.solvers.c_build.unit_flags`): ``-O1`` for the
+    wrapper and the functions evaluated at every right-hand side (the ODE, the torn blocks'
+    residual and Jacobian, every variable, the events), ``-O0`` for the long files of
+    :data:`_NOT_IN_THE_LOOP`, and for the `unused` files whatever their length (those the
+    FMU never calls: ``acfmu_jac``, all zeros, in a Model Exchange FMU; GCC's ``-O1`` is
+    pathologically slow on its dense zero stores: 9.4 s instead of 0.8 on the control-design
+    Plant, and the ME build of the oscillation case with 10 cells per pipe took 558 s of
+    compiler CPU with every file at ``-O1``, 18.7 s now).
+    ``$ACAUSAL_FMU_CFLAGS`` and ``$ACAUSAL_FMU_CFLAGS_DERIVATIVES`` replace them."""
+    _, flags, deriv = compiler_flags("ACAUSAL_FMU")
     jobs = max(1, os.cpu_count() or 1)
-    pending = list(files)
-    running: list[tuple[list[str], subprocess.Popen]] = []
-    objects = []
-    while pending or running:
-        while pending and len(running) < jobs:
-            f = pending.pop(0)
-            obj = str(obj_dir / (Path(f).stem + ".o"))
-            objects.append(obj)
-            cmd = [cc, *flags, "-c", "-fPIC", "-fvisibility=hidden", "-I", str(sources),
-                   str(sources / f), "-o", obj]
-            running.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE,
-                                                  stderr=subprocess.PIPE, text=True)))
-        cmd, proc = running.pop(0)
-        _, err = proc.communicate()
-        if proc.returncode != 0:
-            for _, other in running:
-                other.kill()
-                other.wait()
-            raise FMUExportError(f"compiling the FMU's C code failed:\n{' '.join(cmd)}\n"
-                                 f"{err[-4000:]}")
+    size = {f: (sources / f).stat().st_size for f in files}
+    pending = sorted(files, key=lambda f: -size[f])  # the longest first: shortest wall time
+    objects = [str(obj_dir / (Path(f).stem + ".o")) for f in files]  # the link's order
+
+    def command(f: str) -> list[str]:
+        opts = deriv if f in unused else \
+            unit_flags(size[f], f not in _NOT_IN_THE_LOOP, flags, deriv)
+        return [cc, *opts, "-c", "-fPIC", "-fvisibility=hidden", "-I", str(sources),
+                str(sources / f), "-o", str(obj_dir / (Path(f).stem + ".o"))]
+
+    def run(cmd: list[str]) -> tuple[list[str], subprocess.CompletedProcess]:
+        return cmd, subprocess.run(cmd, capture_output=True, text=True)
+
+    # a pool, not a queue in order: a core that finishes a short file takes the next one
+    with ThreadPoolExecutor(max_workers=max(1, min(jobs, len(files)))) as pool:
+        futures = [pool.submit(run, command(f)) for f in pending]
+        for future in as_completed(futures):
+            cmd, proc = future.result()
+            if proc.returncode != 0:
+                for other in futures:
+                    other.cancel()
+                raise FMUExportError(f"compiling the FMU's C code failed:\n{' '.join(cmd)}"
+                                     f"\n{proc.stderr[-4000:]}")
     cmd = [cc, "-shared", *objects, *link_flags, "-o", str(lib), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -506,7 +530,8 @@ def export_fmu(model: Any, path: str | Path, kind: str = "me", fmi_version: str 
         (root / "modelDescription.xml").write_bytes(xml)
         bindir = root / "binaries" / plat
         bindir.mkdir(parents=True)
-        _compile(cc, src, obj_dir, bindir / f"{ident}{suffix}", sources, link_flags)
+        _compile(cc, src, obj_dir, bindir / f"{ident}{suffix}", sources, link_flags,
+                 unused=frozenset() if "cs" in kinds else frozenset({"acfmu_jac.c"}))
         tmp_fmu = path.with_name(path.name + ".part")
         with zipfile.ZipFile(tmp_fmu, "w", zipfile.ZIP_DEFLATED) as zf:
             for file in sorted(root.rglob("*")):

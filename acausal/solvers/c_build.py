@@ -57,7 +57,8 @@ from acausal.cache import cache_dir
 from acausal.errors import SolverError
 from acausal.solvers.counters import BUILD_COUNTS
 
-__all__ = ["BUILD_LOG", "BuildRecord", "cache_dir", "compile_function", "summary"]
+__all__ = ["BUILD_LOG", "BuildRecord", "cache_dir", "compile_function", "compiler_flags",
+           "summary", "unit_flags"]
 
 LOG = logging.getLogger("acausal.codegen")
 
@@ -109,13 +110,32 @@ def summary(records: list[BuildRecord] | None = None) -> str:
     return text
 
 
+def compiler_flags(prefix: str = "ACAUSAL") -> tuple[str, list[str], list[str]]:
+    """The compiler (``$CC``, default ``gcc``), the flags of the units an integrator
+    evaluates (``$<prefix>_CFLAGS``, default :data:`FUNCTION_FLAGS`) and those of a long
+    unit it does not (``$<prefix>_CFLAGS_DERIVATIVES``, default :data:`DERIVATIVE_FLAGS`).
+
+    One choice for every C build of acausal: ``codegen=True`` reads ``$ACAUSAL_CFLAGS...``,
+    the FMU export (:mod:`acausal.fmi.export`) ``$ACAUSAL_FMU_CFLAGS...``."""
+    cc = os.environ.get("CC", "gcc")
+    flags = shlex.split(os.environ.get(f"{prefix}_CFLAGS", FUNCTION_FLAGS))
+    deriv = shlex.split(os.environ.get(f"{prefix}_CFLAGS_DERIVATIVES", DERIVATIVE_FLAGS))
+    return cc, flags, deriv
+
+
+def unit_flags(nbytes: int, evaluated: bool, flags: list[str], deriv: list[str]) -> list[str]:
+    """The flags of one translation unit of `nbytes` bytes of C: `flags` for a unit the
+    integrator evaluates at every step or a short one (up to :data:`SMALL_UNIT`, which
+    compiles at ``-O1`` in a few seconds at most), `deriv` for a long one it does not (the
+    measurement in the module's docstring: ``-O1`` there costs compile time, not run
+    time)."""
+    return flags if evaluated or nbytes <= SMALL_UNIT else deriv
+
+
 def _compiler() -> tuple[str, list[str], list[str]]:
     """The compiler, the flags of the function and its forward derivative, and those of a
-    long Jacobian and reverse derivative."""
-    cc = os.environ.get("CC", "gcc")
-    flags = shlex.split(os.environ.get("ACAUSAL_CFLAGS", FUNCTION_FLAGS))
-    deriv = shlex.split(os.environ.get("ACAUSAL_CFLAGS_DERIVATIVES", DERIVATIVE_FLAGS))
-    return cc, flags, deriv
+    long Jacobian and reverse derivative (:func:`compiler_flags` of ``$ACAUSAL_...``)."""
+    return compiler_flags("ACAUSAL")
 
 
 def _children_cpu() -> float:
@@ -141,20 +161,20 @@ def _build(f: ca.Function, lib: Path, cc: str, flags: list[str], deriv: list[str
     name = f.name()
     # Each unit has its own file stem: CasADi prefixes the units' exported helper symbols
     # (``<stem>_casadi_version``, ...) with it, and one stem for all would clash at link time.
-    parts = [("", f, flags), ("_jac", f.jacobian(), deriv), ("_fwd", f.forward(1), flags),
-             ("_adj", f.reverse(1), deriv)]
+    parts = [("", f, True), ("_jac", f.jacobian(), False), ("_fwd", f.forward(1), True),
+             ("_adj", f.reverse(1), False)]
     with tempfile.TemporaryDirectory(dir=lib.parent, prefix="build_") as tmp:
         units = []
-        for suffix, g, unit_flags in parts:
+        for suffix, g, evaluated in parts:
             source = f"{name}{suffix}.c"
             gen = ca.CodeGenerator(source, {"with_header": False})
             gen.add(g)
             gen.generate(tmp + os.sep)
             path = Path(tmp) / source
-            units.append((path, flags if path.stat().st_size <= SMALL_UNIT else unit_flags))
+            units.append((path, unit_flags(path.stat().st_size, evaluated, flags, deriv)))
         objects = [src.with_suffix(".o") for src, _ in units]
-        cmds = [[cc, *unit_flags, "-fPIC", "-c", str(src), "-o", str(obj)]
-                for (src, unit_flags), obj in zip(units, objects)]
+        cmds = [[cc, *opts, "-fPIC", "-c", str(src), "-o", str(obj)]
+                for (src, opts), obj in zip(units, objects)]
         workers = max(1, min(len(cmds), os.cpu_count() or 1))
         with ThreadPoolExecutor(max_workers=workers) as pool:
             for future in [pool.submit(_run, cmd, name) for cmd in cmds]:

@@ -7,7 +7,10 @@ equation in terms of the raw symbols and resolved in one forward substitution
 (``casadi.substitute_inplace``), which keeps shared subexpressions shared and the cost linear.
 The affine assignments are solved together (:func:`solve_assignments`: a few substitutions
 and one element-wise division for all of them, not one of each per equation), so the number
-of CasADi calls does not grow with the model.
+of CasADi calls does not grow with the model. The expressions travel as columns (the
+assignments, the substitution, the outputs handed to the problem as
+:class:`~acausal.problem.ScalarOutputs`): a Python list of CasADi scalars costs a conversion
+of every entry each time it crosses into CasADi or back, seconds at 10^5 outputs.
 """
 
 from __future__ import annotations
@@ -28,9 +31,10 @@ from acausal.compiler.gc_pause import gc_paused
 from acausal.compiler.structure.causal import CausalSystem
 from acausal.compiler.structure.graph import SymbolicGraph, located_equation, start_value
 from acausal.compiler.symbolic.external import substitute_forward
+from acausal.compiler.symbolic.linear import take
 from acausal.compiler.symbolic.solve import LINEAR_CONSTANT, LINEAR_PARAMETER, LINEAR_VARIABLE
 from acausal.errors import ModelDefinitionError
-from acausal.problem import DAEProblem, StructureConditions
+from acausal.problem import DAEProblem, ScalarOutputs, StructureConditions
 
 _LINEAR = (LINEAR_CONSTANT, LINEAR_PARAMETER, LINEAR_VARIABLE)
 
@@ -66,7 +70,7 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
             o = g.origins[e]
             residual_names.append(o.describe())  # as written (FlatEquation.describe)
     assigned_syms = [g.symbols[v] for _, v in assignments]
-    assigned_defs = solve_assignments(g, assignments)
+    assigned_defs = assignment_column(g, assignments)
 
     x = ca.vertcat(*[g.symbols[v] for v in states]) if states else ca.SX(0, 1)
     z = ca.vertcat(*[g.symbols[v] for v in z_idx]) if z_idx else ca.SX(0, 1)
@@ -89,14 +93,8 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
         ode.append(g.symbols[d])
 
     # outputs: every variable of the graph, every eliminated alias, every parameter
-    out_names: list[str] = []
-    out_exprs: list[ca.SX] = []
-    for v in range(s.n_vars):
-        out_names.append(g.variables[v].name)
-        out_exprs.append(g.symbols[v])
-    for name, el in cs.reduced.eliminated.items():
-        out_names.append(name)
-        out_exprs.append(el.expr)
+    out_names = [g.variables[v].name for v in range(s.n_vars)] + list(cs.reduced.eliminated)
+    eliminated = cs.reduced.eliminated_vector()
     init_res = [r.residual for r in cs.reduced.initial_equations]
     ev_exprs, layout = event_expressions(ev) if ev is not None else ([], None)
     if ev_exprs and cs.reduced.eliminated:
@@ -105,28 +103,37 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
         ev_exprs = ca.vertsplit(ca.substitute(
             ca.vertcat(*ev_exprs),
             ca.vertcat(*[cs.reduced.eliminated[n].variable.symbol for n in names]),
-            ca.vertcat(*[cs.reduced.eliminated[n].expr for n in names])))
+            eliminated))
 
-    n_ode, n_alg, n_out = len(ode), len(alg), len(out_exprs)
+    n_ode, n_alg, n_out = len(ode), len(alg), len(out_names)
     n_init = len(init_res)
-    exprs = ode + alg + out_exprs + init_res + ev_exprs
-    if assigned_syms and exprs:
-        exprs = substitute_forward(assigned_syms, assigned_defs, exprs)
-    exprs = list(exprs)
-    ode_e = exprs[:n_ode]
-    alg_e = exprs[n_ode:n_ode + n_alg]
-    out_e = exprs[n_ode + n_alg:n_ode + n_alg + n_out]
-    init_e = exprs[n_ode + n_alg + n_out:n_ode + n_alg + n_out + n_init]
-    ev_e = exprs[n_ode + n_alg + n_out + n_init:]
-    outputs = dict(zip(out_names, out_e))
-    for k in known[:len(ev.discrete) if ev is not None else 0]:
-        outputs.setdefault(k.name, k.symbol)
-    for prm, sym in zip(params, p_syms):
-        outputs.setdefault(prm.name, sym)
-    for i in flat.inputs:
-        outputs.setdefault(i.name, i.symbol)
+    # one column through the substitution: a Python list of CasADi scalars costs a
+    # conversion per element each way (seconds at 10^5 outputs), a column one object
+    exprs = ca.vertcat(_column(ode + alg + g.symbols[:s.n_vars]), eliminated,
+                       _column(init_res + ev_exprs))
+    if assigned_syms and exprs.numel():
+        exprs = substitute_forward([ca.vertcat(*assigned_syms)], [assigned_defs], [exprs])[0]
+    bounds = np.cumsum([0, n_ode, n_alg, n_out, n_init, len(ev_exprs)]).tolist()
+    ode_c, alg_c, out_c, init_c, ev_c = (exprs[a:b, 0] for a, b in zip(bounds, bounds[1:]))
+    ev_e = _split(ev_c)
+    outputs = ScalarOutputs(zip(out_names, _split(out_c)))
+    extra: list[int] = []   # entries of p added below, in the order they are added
 
-    _check_free(ode_e + alg_e, x, z, p, flat.time, "the generated equations")
+    def add(name: str, expr: ca.SX, at: int) -> None:
+        if name not in outputs:
+            outputs[name] = expr
+            extra.append(at)
+
+    for j, k in enumerate(known[:len(ev.discrete) if ev is not None else 0]):
+        add(k.name, k.symbol, d_offset + j)
+    for j, (prm, sym) in enumerate(zip(params, p_syms)):
+        add(prm.name, sym, j)
+    for j, i in enumerate(flat.inputs):
+        add(i.name, i.symbol, len(params) + j)
+    if len(outputs) == n_out + len(extra):  # else a name given twice: DAEProblem checks
+        outputs.column = ca.vertcat(out_c, take(p, extra)) if extra else out_c
+
+    _check_free([ode_c, alg_c], x, z, p, flat.time, "the generated equations")
 
     start_of = start_value
     fixed: dict[str, float] = {}
@@ -151,8 +158,7 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
     n_known = len(known)
     problem = DAEProblem(
         t=flat.time, x=x, z=z, p=p,
-        ode=ca.vertcat(*ode_e) if ode_e else ca.SX(0, 1),
-        alg=ca.vertcat(*alg_e) if alg_e else ca.SX(0, 1),
+        ode=ode_c, alg=alg_c,
         x_names=x_names,
         z_names=[g.variables[v].name for v in z_idx],
         p_names=p_names, p_values=p_values,
@@ -161,7 +167,7 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
                             for v in states], float),
         z_start=np.array([start_of(g.variables[v]) for v in z_idx], float),
         outputs=outputs, fixed=fixed,
-        initial_equations=ca.vertcat(*init_e) if init_e else ca.SX(0, 1),
+        initial_equations=init_c,
         xdot=ca.SX(0, 1), guesses=guesses,
         inputs=[i.name for i in flat.inputs],
         residual_names=residual_names, block_of_z=block_of_z,
@@ -183,9 +189,16 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
 
 def solve_assignments(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]
                       ) -> list[ca.SX]:
-    """The explicit solution of every assignment ``(equation, variable)`` of the plan: the
-    same expressions as :meth:`SymbolicGraph.solve_for` one by one, built in a few
-    vectorised CasADi calls instead of one substitution and one division per equation.
+    """The explicit solution of every assignment ``(equation, variable)`` of the plan, one
+    expression each: the entries of :func:`assignment_column`."""
+    return _split(assignment_column(g, assignments))
+
+
+def assignment_column(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]) -> ca.SX:
+    """The explicit solution of every assignment ``(equation, variable)`` of the plan, as
+    one column in the order of ``assignments``: the same expressions as
+    :meth:`SymbolicGraph.solve_for` one by one, built in a few vectorised CasADi calls
+    instead of one substitution and one division per equation.
 
     An equation affine in its variable is solved as ``-r(v = 0) / coefficient``. Setting
     ``v = 0`` in one equation must not touch the other assigned variables it contains, so
@@ -194,27 +207,42 @@ def solve_assignments(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]
     variables), and each colour is one substitution of its variables by zero in its
     residuals, which is exactly the per-equation substitution for each of them. The
     divisions are one element-wise operation. Nonlinear (inverted) assignments keep
-    :meth:`~SymbolicGraph.solve_for`.
+    :meth:`~SymbolicGraph.solve_for`. The parts stay columns (put in order by one indexing),
+    never lists of scalars: each scalar crossing into or out of CasADi costs microseconds.
     """
-    out: list[ca.SX | None] = [None] * len(assignments)
     linear: list[int] = []
+    other: list[int] = []
     for k, (e, v) in enumerate(assignments):
-        if g.kinds.get((e, v)) in _LINEAR:
-            linear.append(k)
-        else:
-            out[k] = g.solve_for(e, v)
+        (linear if g.kinds.get((e, v)) in _LINEAR else other).append(k)
+    parts: list[ca.SX] = []
     if linear:
         res = ca.vertcat(*[g.residuals[assignments[k][0]] for k in linear])
         var = ca.vertcat(*[g.symbols[assignments[k][1]] for k in linear])
         coef = ca.vertcat(*[g.coef[assignments[k]] for k in linear])
-        zeroed: list[ca.SX | None] = [None] * len(linear)
-        for rows in _colour_classes(ca.jacobian_sparsity(res, var)):
-            part = ca.substitute(res[rows], var[rows], ca.SX.zeros(len(rows)))
-            for i, expr in zip(rows, ca.vertsplit(part)):
-                zeroed[i] = expr
-        for k, expr in zip(linear, ca.vertsplit(-ca.vertcat(*zeroed) / coef)):
-            out[k] = expr
-    return out  # type: ignore[return-value]
+        classes = _colour_classes(ca.jacobian_sparsity(res, var))
+        zeroed = ca.vertcat(*[ca.substitute(res[rows], var[rows], ca.SX.zeros(len(rows)))
+                              for rows in classes])
+        if len(classes) > 1:  # back to the order of ``linear``
+            zeroed = take(zeroed, np.argsort(np.concatenate(classes), kind="stable"))
+        parts.append(-zeroed / coef)
+    if other:
+        parts.append(ca.vertcat(*[g.solve_for(*assignments[k]) for k in other]))
+    if not parts:
+        return ca.SX(0, 1)
+    col = ca.vertcat(*parts)
+    if linear and other:  # entry i of col is assignment (linear + other)[i]
+        col = take(col, np.argsort(np.array(linear + other), kind="stable"))
+    return col
+
+
+def _column(exprs: list[ca.SX]) -> ca.SX:
+    """``vertcat`` of the expressions (an empty column for none)."""
+    return ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
+
+
+def _split(col: ca.SX) -> list[ca.SX]:
+    """The entries of a column (none for an empty one)."""
+    return ca.vertsplit(col) if col.numel() else []
 
 
 def _colour_classes(sp: ca.Sparsity) -> list[list[int]]:

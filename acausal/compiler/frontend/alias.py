@@ -2,13 +2,15 @@
 
 Each round takes one sparsity pattern of the equations the previous round changed, and the
 coefficients and offsets of those with one or two unknowns from one vectorised Jacobian (see
-:mod:`.linear`); groups of aliases are merged with a signed union-find, each group keeps one
-representative, and the other members are replaced by ``±representative`` in one
-``substitute`` call over the residual vector. A variable determined by a parameter-only
-equation (``x = 2*p``) becomes that expression. Eliminations can enable further ones
-(``r.v = r.p.v - r.n.v`` becomes an alias once ``r.n.v = 0`` is known), so rounds repeat until
-nothing changes. The residuals stay one CasADi column throughout: a Python-level CasADi call
-per equation would cost more than all the symbolic work.
+:mod:`.linear`); the alias rows form groups as a spanning forest taken in row order (what a
+union-find over the rows in order builds, in two ``scipy.sparse.csgraph`` calls instead of a
+Python loop per row), each group keeps one representative, and the other members are
+replaced by ``±representative`` in one ``substitute`` call over the residual vector. A
+variable determined by a parameter-only equation (``x = 2*p``) becomes that expression.
+Eliminations can enable further ones (``r.v = r.p.v - r.n.v`` becomes an alias once
+``r.n.v = 0`` is known), so rounds repeat until nothing changes. The residuals stay one
+CasADi column throughout: a Python-level CasADi call per equation would cost more than all
+the symbolic work.
 
 Error messages need to know which equations elimination made disappear into a remaining one
 (two parallel voltage sources leave only ``0 = V1 - V2``): :class:`Provenance` records the
@@ -29,6 +31,8 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 
 from acausal.compiler.frontend.flat import FlatEquation, FlatSystem, FlatVariable
 from acausal.compiler.symbolic.linear import LinearInfo, analyse, constant_values, sparsity, take
@@ -149,6 +153,19 @@ class AliasResult:
     rounds: int = 0
     _vector: ca.SX | None = field(default=None, repr=False, compare=False)
     provenance: Provenance | None = field(default=None, repr=False, compare=False)
+    _eliminated_vector: tuple[ca.SX, list[ca.SX]] | None = field(default=None, repr=False,
+                                                                 compare=False)
+
+    def eliminated_vector(self) -> ca.SX:
+        """The expressions of :attr:`eliminated` as one column, in its order: the column the
+        elimination built them from (one object instead of a conversion of every entry
+        between Python and CasADi), unless the entries were changed since."""
+        kept = self._eliminated_vector
+        values = list(self.eliminated.values())
+        if kept is not None and len(kept[1]) == len(values) and all(
+                e.expr is x for e, x in zip(values, kept[1])):
+            return kept[0]
+        return ca.vertcat(*[e.expr for e in values]) if values else ca.SX(0, 1)
 
     def sources(self, eq: FlatEquation) -> list[FlatEquation]:
         """The original equations alias elimination substituted into the equation ``eq``
@@ -175,46 +192,6 @@ class AliasResult:
         if self.n_alias > 40:
             lines.append(f"  ... and {self.n_alias - 40} more")
         return "\n".join(lines)
-
-
-class _SignedUF:
-    """Union-find with signs on sparse integer keys: ``x_i = sign_i * x_parent(i)``."""
-
-    def __init__(self) -> None:
-        self.parent: dict[int, int] = {}
-        self.sign: dict[int, float] = {}
-
-    def find(self, i: int) -> tuple[int, float]:
-        parent = self.parent
-        if i not in parent:
-            return i, 1.0
-        path = []
-        s = 1.0
-        while parent.get(i, i) != i:
-            path.append(i)
-            s *= self.sign[i]
-            i = parent[i]
-        root = i
-        # path compression
-        acc = s
-        for j in path:
-            sj = self.sign[j]
-            self.sign[j] = acc
-            parent[j] = root
-            acc *= sj  # remaining sign from next node to root
-        return root, s
-
-    def union(self, a: int, b: int, s: float) -> bool:
-        """Record a = s*b; False if already in one group (equation is then kept)."""
-        ra, sa = self.find(a)
-        rb, sb = self.find(b)
-        if ra == rb:
-            return False
-        # a = sa*ra, b = sb*rb, a = s*b  => ra = (s*sb/sa) * rb
-        self.parent.setdefault(rb, rb)
-        self.parent[ra] = rb
-        self.sign[ra] = s * sb / sa
-        return True
 
 
 def _rep_key(v: FlatVariable, has_der: bool, order: int) -> tuple:
@@ -283,51 +260,16 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
         info = analyse(take(Rd, cand), take(U, ccols), t, pattern=cpat)
         gvar = vidx[ccols[info.cols]]           # global variable of each candidate nonzero
         geq = eidx[cand]                          # global equation of each candidate row
-        uf, used_eq, const_eq, values = _classify(info, gvar, is_der)
-        p = info.indptr
+        alias_rows, const_eq, values = _classify(info, gvar, np.array(is_der, dtype=bool))
         r_now = len(rounds_done)
-        prov.edges.append([(int(gvar[p[le]]), int(gvar[p[le] + 1]), int(geq[le]))
-                           for le in used_eq])
         prov.const_eq.append({})
-        # resolve groups (members in variable order, groups by their first member)
-        root = {a: uf.find(a) for a in sorted(set(uf.parent) | set(const_eq))}
-        groups: dict[int, list[int]] = {}
-        for a, (r, _) in root.items():
-            groups.setdefault(r, []).append(a)
-        new_var: list[int] = []                   # eliminated variables, in order
-        new_kind: list[str] = []
-        new_eq: list[int | None] = []             # candidate row that defined it, if any
-        from_val: list[tuple[int, int, float]] = []   # (position, index in values, sign)
-        from_var: list[tuple[int, int, float]] = []   # (position, variable, sign)
+        used_eq, new_var, new_kind, new_eq, from_val, from_var = _groups(
+            alias_rows, const_eq, variables, der_of, geq, prov.const_eq[r_now])
+        u = alias_rows[4]
+        prov.edges.append(list(zip(alias_rows[1][u].tolist(), alias_rows[2][u].tolist(),
+                                   geq[alias_rows[0][u]].tolist())))
+        p = info.indptr
         zero: list[int] = []                           # positions eliminated as 0
-        for members in groups.values():
-            const_members = [m for m in members if m in const_eq]
-            if len(members) == 1 and not const_members:
-                continue
-            if const_members:
-                m0 = const_members[0]
-                le0, j0 = const_eq[m0]
-                used_eq[le0] = "constant"
-                prov.const_eq[r_now][m0] = int(geq[le0])
-                s0 = root[m0][1]
-                for m in members:
-                    from_val.append((len(new_var), j0, root[m][1] * s0))  # m = sm*root
-                    new_var.append(m)
-                    new_kind.append("")
-                    new_eq.append(le0 if m == m0 else None)
-                continue
-            rep = min(members, key=lambda m: _rep_key(
-                variables[m], variables[m].name in der_of, m))
-            srep = root[rep][1]
-            for m in members:
-                if m == rep:
-                    continue
-                s = root[m][1] / srep  # m = sm*root, rep = srep*root
-                from_var.append((len(new_var), rep, 1.0 if s > 0 else -1.0))
-                new_var.append(m)
-                new_kind.append("alias" if s > 0 else "negated_alias")
-                new_eq.append(None)
-                _merge_start(variables[rep], variables[m], s)
         if not new_var:
             break
         # keep the equation origin of each alias for reports
@@ -414,7 +356,7 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
                                                       dtype=np.int64))))
         if rounds > 50:
             break
-    eliminated = _resolve_chains(rounds_done, variables, origins, U_all)
+    eliminated, elim_vector = _resolve_chains(rounds_done, variables, origins, U_all)
     rem_vars = [v for v, a in zip(variables, alive_v) if a]
     alive = np.flatnonzero(alive_e).tolist()
     R_rem = take(R, alive) if alive else ca.SX(0, 1)
@@ -423,20 +365,21 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
     init = _substitute_initial(flat, rounds_done, U_all)
     if rounds_done:
         del prov.edges[len(rounds_done):], prov.const_eq[len(rounds_done):]
-    return AliasResult(rem_vars, rem_eqs, eliminated, init, rounds, R_rem, prov)
+    return AliasResult(rem_vars, rem_eqs, eliminated, init, rounds, R_rem, prov, elim_vector)
 
 
-def _classify(info: LinearInfo, gvar: np.ndarray, is_der: list[bool]
-              ) -> tuple[_SignedUF, dict[int, str], dict[int, tuple[int, int]], ca.SX | None]:
+def _classify(info: LinearInfo, gvar: np.ndarray, is_der: np.ndarray
+              ) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...], ca.SX | None]:
     """Alias and constant equations among rows of one or two unknowns.
 
-    Returns the signed union-find of the aliases ``a = ±b`` (zero offset, constant
-    coefficients of equal magnitude, no derivatives), the rows used for them, and for each
-    variable fixed by a one-unknown row (coefficient free of unknowns and time, offset free
-    of time) its first such row and the index of its value ``-offset/coef`` in ``values``.
+    Returns the alias rows ``a = s b`` (zero offset, constant coefficients of equal
+    magnitude, no derivatives) as arrays ``(row, a, b, s, used)``, ``used`` marking the
+    rows of a spanning forest taken in row order (:func:`_spanning_rows`: the others close a
+    cycle and stay equations); the variables fixed by a one-unknown row (coefficient free
+    of unknowns and time, offset free of time) as arrays ``(variable, row, j)``, sorted by
+    variable, with its first such row and the index ``j`` of its value ``-offset/coef`` in
+    ``values``.
     """
-    uf = _SignedUF()
-    used_eq: dict[int, str] = {}
     p = info.indptr
     deg = info.degree
     cst = info.coef_is_const
@@ -447,24 +390,147 @@ def _classify(info: LinearInfo, gvar: np.ndarray, is_der: list[bool]
         ok = (info.offset_is_const[two] & (info.offset_value[two] == 0.0) & cst[k0] &
               cst[k1] & (cval[k0] != 0) & (cval[k1] != 0) &
               ~(np.abs(np.abs(cval[k0]) - np.abs(cval[k1])) > 1e-14 * np.abs(cval[k0])))
-    for le, a, b, ca_, cb_ in zip(two[ok].tolist(), gvar[k0[ok]].tolist(),
-                                  gvar[k1[ok]].tolist(), cval[k0[ok]].tolist(),
-                                  cval[k1[ok]].tolist()):
-        if is_der[a] or is_der[b]:
-            continue
-        if uf.union(a, b, -cb_ / ca_):
-            used_eq[le] = "alias"
+    a, b = gvar[k0[ok]], gvar[k1[ok]]
+    keep = ~(is_der[a] | is_der[b])
+    rows, a, b = two[ok][keep], a[keep], b[keep]
+    s = (-cval[k1[ok]] / cval[k0[ok]])[keep]
+    alias_rows = (rows, a, b, s, _spanning_rows(a, b))
     one = np.flatnonzero(deg == 1)
     k = p[one]
     ok = (np.diff(info.dep_indptr)[k] == 0) & ~info.coef_time[k] & ~info.offset_time[one]
     ok &= ~(cst[k] & (cval[k] == 0.0))
     one, k = one[ok], k[ok]
     values = -take(info.offset, one) / take(info.coef_vec, k) if len(one) else None
-    const_eq: dict[int, tuple[int, int]] = {}
-    for j, (le, a) in enumerate(zip(one.tolist(), gvar[k].tolist())):
-        if not is_der[a] and a not in const_eq:
-            const_eq[a] = (le, j)
-    return uf, used_eq, const_eq, values
+    var = gvar[k]
+    j = np.flatnonzero(~is_der[var])
+    cvar, first = np.unique(var[j], return_index=True)   # the first row of each variable
+    j = j[first]
+    return alias_rows, (cvar, one[j], j), values
+
+
+def _spanning_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Which edges ``(a[i], b[i])``, taken in order, join two groups not yet joined (what a
+    union-find over them in order would accept; the others close a cycle).
+
+    That is the minimum spanning forest with the position as weight (distinct weights: the
+    forest is unique, and Kruskal's algorithm builds it by taking the edges in that order),
+    one call of :func:`scipy.sparse.csgraph.minimum_spanning_tree`; a repeated pair keeps
+    its first position (the later ones always close a cycle)."""
+    used = np.zeros(len(a), dtype=bool)
+    if not len(a):
+        return used
+    verts, inv = np.unique(np.concatenate((a, b)), return_inverse=True)
+    n = len(verts)
+    ia, ib = inv[:len(a)], inv[len(a):]
+    lo, hi = np.minimum(ia, ib), np.maximum(ia, ib)
+    _, first = np.unique(lo * n + hi, return_index=True)
+    graph = csr_matrix((first + 1.0, (lo[first], hi[first])), shape=(n, n))
+    forest = minimum_spanning_tree(graph)
+    used[np.rint(forest.data).astype(np.int64) - 1] = True
+    return used
+
+
+def _groups(alias_rows: tuple[np.ndarray, ...], const_eq: tuple[np.ndarray, ...],
+            variables: list[FlatVariable], der_of: dict[str, str], geq: np.ndarray,
+            const_src: dict[int, int]) -> tuple[dict[int, str], list[int], list[str],
+                                                list[int | None], list[tuple[int, int, float]],
+                                                list[tuple[int, int, float]]]:
+    """The groups of one round and what each eliminates, in a deterministic order: groups
+    by their first variable, members in variable order.
+
+    A group is a tree of the spanning alias rows (the sign of each member relative to the
+    others is the product of the signs along the tree, read from the connected components
+    of the doubled graph: ``a = +b`` joins ``(a, +)`` to ``(b, +)`` and ``(a, -)`` to
+    ``(b, -)``, ``a = -b`` crosses), or a variable fixed by a constant row alone. A group
+    with a constant member is that constant (all members from its first constant member's
+    value, times their signs); any other keeps its representative (:func:`_rep_key`) and
+    makes the others ``±representative`` (which inherits a start value, :func:`_merge_start`).
+
+    The signs are exactly ±1: an alias row has coefficients of equal magnitude (to a relative
+    1e-14), and a ratio within that tolerance of ±1 is taken as ±1 (a union-find carrying
+    the ratios would multiply such deviations into the constants and start values).
+
+    Returns the used rows (row -> ``"alias"`` or ``"constant"``), the eliminated variables,
+    their kinds (``""`` for constants, classified later), defining rows, and the
+    ``(position, index in values, sign)`` / ``(position, variable, sign)`` of each
+    constant / alias member. ``const_src`` receives the equation fixing each constant
+    group (its first constant member -> equation).
+    """
+    rows, a, b, s, used = alias_rows
+    cvar, crow, cj = const_eq
+    used_eq: dict[int, str] = dict.fromkeys(rows[used].tolist(), "alias")
+    ua, ub, us = a[used], b[used], s[used] > 0
+    verts = np.unique(np.concatenate((ua, ub, cvar)))
+    n = len(verts)
+    if not n:
+        return used_eq, [], [], [], [], []
+    ia, ib = np.searchsorted(verts, ua), np.searchsorted(verts, ub)
+    src = np.concatenate((ia, ia + n))
+    dst = np.concatenate((np.where(us, ib, ib + n), np.where(us, ib + n, ib)))
+    _, lab = connected_components(
+        csr_matrix((np.ones(len(src)), (src, dst)), shape=(2 * n, 2 * n)), directed=False)
+    label = np.minimum(lab[:n], lab[n:])
+    sign = np.where(lab[:n] == label, 1.0, -1.0)
+    # groups ranked by their first (smallest) variable; members in variable order
+    _, first, ginv = np.unique(label, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    grank = rank[ginv]
+    order = np.argsort(grank, kind="stable")
+    verts, sign, grank = verts[order], sign[order], grank[order]
+    n_groups = len(first)
+    vl = verts.tolist()
+    is_c = np.isin(verts, cvar)
+    const_group = np.zeros(n_groups, dtype=bool)
+    const_group[grank[is_c]] = True
+    # the first constant member of each constant group
+    m0_at = np.full(n_groups, -1, dtype=np.int64)
+    at_c = np.flatnonzero(is_c)
+    g_c, f_c = np.unique(grank[at_c], return_index=True)
+    m0_at[g_c] = at_c[f_c]
+    # the representative of each other group: the smallest _rep_key
+    keys = np.array([_rep_key(variables[m], variables[m].name in der_of, m)[:5]
+                     for m in vl], dtype=np.int64).reshape(n, 5)
+    by_key = np.lexsort((verts, keys[:, 4], keys[:, 3], keys[:, 2], keys[:, 1], keys[:, 0],
+                         grank))
+    g_r, f_r = np.unique(grank[by_key], return_index=True)
+    rep_at = np.full(n_groups, -1, dtype=np.int64)
+    rep_at[g_r] = by_key[f_r]
+    member = np.arange(n)
+    cg = const_group[grank]
+    out = cg | (member != rep_at[grank])
+    ref = np.where(cg, m0_at[grank], rep_at[grank])      # member the signs refer to
+    rel = sign * sign[ref]
+    new_var = verts[out].tolist()
+    m_at = member[out]
+    new_kind: list[str] = []
+    new_eq: list[int | None] = []
+    from_val: list[tuple[int, int, float]] = []
+    from_var: list[tuple[int, int, float]] = []
+    j_of = dict(zip(cvar.tolist(), cj.tolist()))
+    row_of = dict(zip(cvar.tolist(), crow.tolist()))
+    for gi in np.flatnonzero(const_group).tolist():     # the rows fixing constant groups
+        m0 = vl[m0_at[gi]]
+        used_eq[row_of[m0]] = "constant"
+        const_src[m0] = int(geq[row_of[m0]])
+    for pos, (i, c, r, sg) in enumerate(zip(m_at.tolist(), cg[out].tolist(),
+                                            ref[out].tolist(), rel[out].tolist())):
+        if c:
+            m0 = vl[r]
+            from_val.append((pos, j_of[m0], sg))
+            new_kind.append("")
+            new_eq.append(row_of[m0] if i == r else None)
+        else:
+            from_var.append((pos, vl[r], 1.0 if sg > 0 else -1.0))
+            new_kind.append("alias" if sg > 0 else "negated_alias")
+            new_eq.append(None)
+    # start values: a representative without one inherits its first member's that has one
+    needs = ~cg & (member != rep_at[grank]) & (keys[:, 2] == 0)
+    needs &= keys[rep_at[grank], 2] == 1
+    for i in np.flatnonzero(needs).tolist():
+        rep = variables[vl[rep_at[grank[i]]]]
+        _merge_start(rep, variables[vl[i]], float(rel[i]))
+    return used_eq, new_var, new_kind, new_eq, from_val, from_var
 
 
 def _merge_start(rep: FlatVariable, m: FlatVariable, s: float) -> None:
@@ -475,9 +541,11 @@ def _merge_start(rep: FlatVariable, m: FlatVariable, s: float) -> None:
 
 
 def _resolve_chains(rounds: list[_Round], variables: list[FlatVariable],
-                    origins: list[FlatEquation], U_all: ca.SX) -> dict[str, Eliminated]:
+                    origins: list[FlatEquation], U_all: ca.SX
+                    ) -> tuple[dict[str, Eliminated], tuple[ca.SX, list[ca.SX]] | None]:
     """Make every eliminated expression refer only to remaining unknowns (later rounds may
-    eliminate a representative chosen earlier), and return them by name in elimination order.
+    eliminate a representative chosen earlier), and return them by name in elimination order,
+    with their column and its entries (None when a name came twice: not one entry each).
     """
     later_syms: list[ca.SX] = []
     later_exprs: list[ca.SX] = []
@@ -487,11 +555,17 @@ def _resolve_chains(rounds: list[_Round], variables: list[FlatVariable],
         later_syms.insert(0, take(U_all, r.var))
         later_exprs.insert(0, r.exprs)
     eliminated: dict[str, Eliminated] = {}
+    entries: list[ca.SX] = []
     for r in rounds:
-        for a, kind, e, expr in zip(r.var, r.kind, r.eq, ca.vertsplit(r.exprs)):
+        split = ca.vertsplit(r.exprs)
+        entries += split
+        for a, kind, e, expr in zip(r.var, r.kind, r.eq, split):
             v = variables[a]
             eliminated[v.name] = Eliminated(v, expr, kind, origins[e] if e is not None else None)
-    return eliminated
+    if not rounds:
+        return eliminated, None
+    column = ca.vertcat(*[r.exprs for r in rounds])
+    return eliminated, ((column, entries) if len(entries) == len(eliminated) else None)
 
 
 def _substitute_initial(flat: FlatSystem, rounds: list[_Round], U_all: ca.SX
