@@ -9,27 +9,20 @@ import numpy as np
 import pytest
 
 import acausal as ac
-from acausal import Model, Parameter, Variable, der
+from acausal import Parameter, Variable
 from acausal.analysis import periodic_orbit
 from acausal.analysis.continuation_orbits import classify_multipliers, follow_orbit_newton_picard
 from acausal.errors import OptionError, ParameterError
+from tests.test_continuation import Bautin as BautinForm
 
 
-class Bautin(Model):
-    """``r' = r (mu + 2 r^2 - r^4)``, ``theta' = w``: the outer cycle
-    ``r^2 = 1 + sqrt(1 + mu)`` is stable and meets the inner one in a fold of cycles at
-    ``mu = -1``, ``r = 1``."""
+class Bautin(BautinForm):
+    """``r' = r (mu + 2 r^2 - r^4)``, ``theta' = w`` (the form of tests/test_continuation.py)
+    started on the outer cycle's side: the outer cycle ``r^2 = 1 + sqrt(1 + mu)`` is stable
+    and meets the inner one in a fold of cycles at ``mu = -1``, ``r = 1``."""
 
     mu = Parameter(0.1)
-    w = Parameter(1.0)
     x = Variable(start=1.0)
-    y = Variable(start=0.0)
-
-    def equations(self):
-        r2 = self.x**2 + self.y**2
-        g = self.mu + 2 * r2 - r2**2
-        yield der(self.x) == self.x * g - self.w * self.y
-        yield der(self.y) == self.y * g + self.w * self.x
 
 
 OPTS = {"rtol": 1e-10, "atol": 1e-12, "tol": 1e-8, "fd_step": 1e-3, "n_subspace": 1,

@@ -24,7 +24,10 @@ from acausal import Model, Parameter, connect  # noqa: E402
 from acausal.connectors import RealInput, RealOutput  # noqa: E402
 from acausal.errors import FMUImportError, SolverError  # noqa: E402
 from acausal.fmi import export_fmu, fmu_component  # noqa: E402
-from tests.test_fmi import DrivenMSD  # noqa: E402 - the plant: s(0) = 1, v(0) = 0, y = s
+from tests.test_fmi import (  # noqa: E402 - the plant: s(0) = 1, v(0) = 0, y = s
+    DrivenMSD,
+    msd_closed_form,
+)
 
 
 class Feedback(Model):
@@ -49,16 +52,6 @@ class AllAcausal(Model):
         connect(self.plant.y, self.ctrl.u)
         connect(self.ctrl.y, self.plant.u)
         return []
-
-
-def msd_closed_form(t, F, k, m=1.0, c=0.4, s0=1.0, v0=0.0):
-    """``m s'' + c s' + k s = F`` from ``s0, v0`` (underdamped)."""
-    w = np.sqrt(k / m)
-    zeta = c / (2 * np.sqrt(k * m))
-    wd = w * np.sqrt(1 - zeta ** 2)
-    e0 = s0 - F / k
-    return F / k + np.exp(-zeta * w * t) * (e0 * np.cos(wd * t)
-                                            + (v0 + zeta * w * e0) / wd * np.sin(wd * t))
 
 
 @pytest.fixture(scope="module")
@@ -238,7 +231,7 @@ def test_rename_and_folder_input(fmu, tmp_path):
 
     res = ac.compile(Loop).simulate(2.0, solver="cvodes", output_interval=0.1, rtol=1e-9,
                                     atol=1e-11)
-    assert np.max(np.abs(res["plant.pos.u"] - msd_closed_form(res.time, 3.0, 9.0))) <= 1e-6
+    assert np.max(np.abs(res["plant.pos.u"] - msd_closed_form(res.time, 3.0, k=9.0))) <= 1e-6
     shutil.rmtree(folder)
 
 
@@ -283,6 +276,6 @@ def test_two_blocks_of_one_fmu_with_different_parameters(block):
 
     res = ac.compile(Two).simulate(2.0, solver="cvodes", output_interval=0.05, rtol=1e-9,
                                    atol=1e-11)
-    assert np.max(np.abs(res["p1.y_u.u"] - msd_closed_form(res.time, 3.0, 7.0))) <= 1e-6
-    assert np.max(np.abs(res["p2.y_u.u"] - msd_closed_form(res.time, 3.0, 9.0))) <= 1e-6
+    assert np.max(np.abs(res["p1.y_u.u"] - msd_closed_form(res.time, 3.0, k=7.0))) <= 1e-6
+    assert np.max(np.abs(res["p2.y_u.u"] - msd_closed_form(res.time, 3.0, k=9.0))) <= 1e-6
     assert len(block.fmu_function._pool) >= 2

@@ -39,7 +39,8 @@ from acausal.units import parse_unit
 if TYPE_CHECKING:
     from acausal.problem import DAEProblem
 
-__all__ = ["FmuVariable", "fmu_variables", "model_description_xml", "structured_names"]
+__all__ = ["FmuVariable", "fmu_variables", "model_description_xml", "structured_names",
+           "add_units_logs_experiment"]
 
 
 @dataclass
@@ -144,6 +145,29 @@ def _num(v: float) -> str:
     return repr(float(v))
 
 
+def add_units_logs_experiment(root: ET.Element, units: set[str], tolerance: float,
+                              stop_time: float | None, *, solver_log: bool) -> None:
+    """Append ``UnitDefinitions`` (of `units`), ``LogCategories`` and ``DefaultExperiment``
+    to `root`: the elements the FMI 2.0 and 3.0 model descriptions write alike
+    (`solver_log`: the Co-Simulation solver's category)."""
+    if units:
+        ud = ET.SubElement(root, "UnitDefinitions")
+        for text in sorted(units):
+            _unit_element(ud, text)
+    cats = ET.SubElement(root, "LogCategories")
+    ET.SubElement(cats, "Category", name="logStatusError",
+                  description="errors: unknown value references, failed solves")
+    ET.SubElement(cats, "Category", name="logEvents",
+                  description="terminate() of a hybrid model")
+    if solver_log:
+        ET.SubElement(cats, "Category", name="logSolver",
+                      description="Co-Simulation solver statistics (at fmi2Terminate)")
+    exp = {"startTime": "0.0", "tolerance": _num(tolerance)}
+    if stop_time is not None:
+        exp["stopTime"] = _num(stop_time)
+    ET.SubElement(root, "DefaultExperiment", exp)
+
+
 def _unit_element(parent: ET.Element, text: str) -> None:
     u = ET.SubElement(parent, "Unit", name=text)
     try:
@@ -202,22 +226,8 @@ def model_description_xml(problem: DAEProblem, variables: list[FmuVariable], *,
         files = ET.SubElement(el, "SourceFiles")
         for f in source_files:
             ET.SubElement(files, "File", name=f)
-    units = sorted({v.unit for v in variables if v.unit})
-    if units:
-        ud = ET.SubElement(root, "UnitDefinitions")
-        for text in units:
-            _unit_element(ud, text)
-    cats = ET.SubElement(root, "LogCategories")
-    ET.SubElement(cats, "Category", name="logStatusError",
-                  description="errors: unknown value references, failed solves")
-    ET.SubElement(cats, "Category", name="logEvents",
-                  description="terminate() of a hybrid model")
-    ET.SubElement(cats, "Category", name="logSolver",
-                  description="Co-Simulation solver statistics (at fmi2Terminate)")
-    exp = {"startTime": "0.0", "tolerance": _num(tolerance)}
-    if stop_time is not None:
-        exp["stopTime"] = _num(stop_time)
-    ET.SubElement(root, "DefaultExperiment", exp)
+    add_units_logs_experiment(root, {v.unit for v in variables if v.unit}, tolerance,
+                              stop_time, solver_log=True)
     mv = ET.SubElement(root, "ModelVariables")
     index_of_state: dict[int, int] = {}
     for k, v in enumerate(variables):

@@ -18,7 +18,12 @@ import xml.etree.ElementTree as ET
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING
 
-from acausal.fmi.model_description import FmuVariable, _num, _unit_element, structured_names
+from acausal.fmi.model_description import (
+    FmuVariable,
+    _num,
+    add_units_logs_experiment,
+    structured_names,
+)
 
 if TYPE_CHECKING:
     from acausal.problem import DAEProblem
@@ -79,20 +84,8 @@ def model_description3_xml(problem: DAEProblem, variables: list[FmuVariable], *,
         "canBeInstantiatedOnlyOncePerProcess": "false", "canGetAndSetFMUState": "true",
         "canSerializeFMUState": "true", "providesDirectionalDerivatives": "true",
         "needsCompletedIntegratorStep": "false"})
-    units = sorted({v.unit for v in variables if v.unit} | {"s"})  # "s": of time
-    if units:
-        ud = ET.SubElement(root, "UnitDefinitions")
-        for text in units:
-            _unit_element(ud, text)
-    cats = ET.SubElement(root, "LogCategories")
-    ET.SubElement(cats, "Category", name="logStatusError",
-                  description="errors: unknown value references, failed solves")
-    ET.SubElement(cats, "Category", name="logEvents",
-                  description="terminate() of a hybrid model")
-    exp = {"startTime": "0.0", "tolerance": _num(tolerance)}
-    if stop_time is not None:
-        exp["stopTime"] = _num(stop_time)
-    ET.SubElement(root, "DefaultExperiment", exp)
+    add_units_logs_experiment(root, {v.unit for v in variables if v.unit} | {"s"},  # of time
+                              tolerance, stop_time, solver_log=False)
     mv = ET.SubElement(root, "ModelVariables")
     ET.SubElement(mv, "Float64", {"name": "time", "valueReference": str(time_vr),
                                   "description": "simulation time",
