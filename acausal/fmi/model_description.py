@@ -40,7 +40,7 @@ if TYPE_CHECKING:
     from acausal.problem import DAEProblem
 
 __all__ = ["FmuVariable", "fmu_variables", "model_description_xml", "structured_names",
-           "add_units_logs_experiment"]
+           "add_units_logs_experiment", "value_attributes"]
 
 
 @dataclass
@@ -145,6 +145,22 @@ def _num(v: float) -> str:
     return repr(float(v))
 
 
+def value_attributes(v: FmuVariable) -> dict[str, str]:
+    """The ``unit``, ``min``, ``max`` and ``start`` attributes of `v` (no start where FMI
+    forbids one: ``initial="calculated"``), as FMI 2.0's ``Real`` and 3.0's ``Float64``
+    elements both carry them."""
+    attrs: dict[str, str] = {}
+    if v.unit:
+        attrs["unit"] = v.unit
+    if v.min is not None:
+        attrs["min"] = _num(v.min)
+    if v.max is not None:
+        attrs["max"] = _num(v.max)
+    if v.start is not None and v.initial != "calculated":
+        attrs["start"] = _num(v.start)
+    return attrs
+
+
 def add_units_logs_experiment(root: ET.Element, units: set[str], tolerance: float,
                               stop_time: float | None, *, solver_log: bool) -> None:
     """Append ``UnitDefinitions`` (of `units`), ``LogCategories`` and ``DefaultExperiment``
@@ -242,15 +258,7 @@ def model_description_xml(problem: DAEProblem, variables: list[FmuVariable], *,
         if v.initial is not None:
             attrs["initial"] = v.initial
         sv = ET.SubElement(mv, "ScalarVariable", attrs)
-        real: dict[str, str] = {}
-        if v.unit:
-            real["unit"] = v.unit
-        if v.min is not None:
-            real["min"] = _num(v.min)
-        if v.max is not None:
-            real["max"] = _num(v.max)
-        if v.start is not None and v.initial != "calculated":
-            real["start"] = _num(v.start)
+        real = value_attributes(v)
         if v.derivative_of >= 0:
             real["derivative"] = str(index_of_state[v.derivative_of])
         ET.SubElement(sv, "Real", real)

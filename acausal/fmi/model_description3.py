@@ -20,9 +20,9 @@ from typing import TYPE_CHECKING
 
 from acausal.fmi.model_description import (
     FmuVariable,
-    _num,
     add_units_logs_experiment,
     structured_names,
+    value_attributes,
 )
 
 if TYPE_CHECKING:
@@ -49,14 +49,7 @@ def _float64(parent: ET.Element, v: FmuVariable) -> None:
     attrs["variability"] = v.variability
     if v.initial is not None:
         attrs["initial"] = v.initial
-    if v.unit:
-        attrs["unit"] = v.unit
-    if v.min is not None:
-        attrs["min"] = _num(v.min)
-    if v.max is not None:
-        attrs["max"] = _num(v.max)
-    if v.start is not None and v.initial != "calculated":
-        attrs["start"] = _num(v.start)
+    attrs.update(value_attributes(v))
     ET.SubElement(parent, "Float64", attrs)
 
 
