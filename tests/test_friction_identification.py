@@ -88,3 +88,27 @@ def test_residuals_match_the_sensor_noise(fit, record):
     assert fit.residual_variance == pytest.approx(1.0, rel=0.1)
     for name, sigma in fi.NOISE.items():
         assert np.std(fit.residuals[name]) == pytest.approx(sigma, rel=0.1)
+
+
+def test_sensitivities_of_the_srpv_actuator_match_central_differences(rig):
+    """Issue 18: the forward sensitivities on the SRPV actuator (LuGre piston between two
+    chambers) against central differences of two tight simulations per parameter, over the
+    first stick-slip cycle (0.6 s: break-away, sliding, re-stick). The differences' own error
+    (step 1e-4 relative, rtol 1e-10) bounds the agreement."""
+    from acausal.analysis import sensitivities
+
+    params = {**fi.TRUTH, **fi.EXCITATION}
+    names = ["piston.Fs", "piston.Fc", "piston.Fv"]
+    outputs = ["piston.s", "lower.p"]
+    tight = {"n_points": 61, "rtol": 1e-10, "atol": 1e-12}
+    r = sensitivities(rig, 0.6, names, outputs=outputs, params=params, **tight)
+    for name in names:
+        h = 1e-4 * params[name]
+        up = rig.simulate(0.6, params={**params, name: params[name] + h}, **tight)
+        down = rig.simulate(0.6, params={**params, name: params[name] - h}, **tight)
+        for out in outputs:
+            fd = (up[out] - down[out]) / (2 * h)
+            scale = np.max(np.abs(fd))
+            assert scale > 0, (name, out)
+            err = np.max(np.abs(r.sensitivity(out, name) - fd))
+            assert err <= 2e-4 * scale, (name, out, err, scale)  # measured: 1.5e-6 to 2.7e-5
