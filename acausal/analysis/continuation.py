@@ -51,7 +51,12 @@ from acausal.analysis.continuation_engine import (
     tangent,
 )
 from acausal.analysis.orbits import PeriodicOrbit, periodic_orbit
-from acausal.analysis.sensitivities import SENSITIVITY_SOLVERS, as_problem, check_parameters
+from acausal.analysis.sensitivities import (
+    SENSITIVITY_SOLVERS,
+    as_problem,
+    check_parameters,
+    final_states,
+)
 from acausal.errors import ContinuationError, OptionError, ParameterError, UnknownNameError
 from acausal.solvers.initialization import initialize
 from acausal.solvers.problem_functions import get_functions
@@ -405,13 +410,7 @@ def _check_model(P: DAEProblem, p: np.ndarray) -> None:
 def _equilibrium_guess(P: DAEProblem, start: Any, p: np.ndarray, parameter: str
                        ) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(start, ResultBase):
-        if not len(start.time):
-            raise OptionError(f"continuation of {P.name}: the start result has no points")
-        missing = [n for n in P.x_names if n not in start]
-        if missing:
-            raise OptionError(f"continuation of {P.name}: the start result has no state "
-                              f"{missing[0]!r} (a result of another model?)")
-        x = np.array([start[n][-1] for n in P.x_names], float)
+        x = final_states(P, start, "continuation")
         z = np.array([start[n][-1] if n in start else P.z_start[i]
                       for i, n in enumerate(P.z_names)], float)
         return x, z

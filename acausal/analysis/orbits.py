@@ -42,7 +42,12 @@ import casadi as ca
 import numpy as np
 
 from acausal.analysis.newton_picard import NewtonPicardFailure, ReturnMap, newton_picard
-from acausal.analysis.sensitivities import SENSITIVITY_SOLVERS, _check_hybrid, as_problem
+from acausal.analysis.sensitivities import (
+    SENSITIVITY_SOLVERS,
+    _check_hybrid,
+    as_problem,
+    final_states,
+)
 from acausal.errors import (
     OptionError,
     OrbitError,
@@ -211,13 +216,7 @@ def _start_point(P: DAEProblem, fns: ProblemFunctions, start: Any, p: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray]:
     """The start state and a guess of the algebraic variables there."""
     if isinstance(start, ResultBase):
-        if not len(start.time):
-            raise OptionError(f"periodic_orbit of {P.name}: the start result has no points")
-        missing = [n for n in P.x_names if n not in start]
-        if missing:
-            raise OptionError(f"periodic_orbit of {P.name}: the start result has no "
-                              f"state {missing[0]!r} (a result of another model?)")
-        x = np.array([start[n][-1] for n in P.x_names], float)
+        x = final_states(P, start, "periodic_orbit")
         zg = None
         if isinstance(start, Result) and start.problem.n_z == P.n_z and P.n_z:
             zg = start.z[-1]

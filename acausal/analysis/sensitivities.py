@@ -74,6 +74,19 @@ def as_problem(model: Any) -> DAEProblem:
     return problem
 
 
+def final_states(P: DAEProblem, start: ResultBase, who: str) -> np.ndarray:
+    """The states of `P` at the last point of the result `start` (a start point taken from
+    a simulation); `who` names the caller in the errors (a result with no points, or
+    without one of the states: a result of another model)."""
+    if not len(start.time):
+        raise OptionError(f"{who} of {P.name}: the start result has no points")
+    missing = [n for n in P.x_names if n not in start]
+    if missing:
+        raise OptionError(f"{who} of {P.name}: the start result has no state "
+                          f"{missing[0]!r} (a result of another model?)")
+    return np.array([start[n][-1] for n in P.x_names], float)
+
+
 def sensitivity_name(output: str, direction: str) -> str:
     """``"d(output)/d(direction)"``: the name of one sensitivity trajectory."""
     return f"d({output})/d({direction})"

@@ -40,7 +40,7 @@ if TYPE_CHECKING:
     from acausal.problem import DAEProblem
 
 __all__ = ["FmuVariable", "fmu_variables", "model_description_xml", "structured_names",
-           "add_units_logs_experiment", "value_attributes"]
+           "add_units_logs_experiment", "value_attributes", "variable_attributes"]
 
 
 @dataclass
@@ -143,6 +143,20 @@ def structured_names(names: list[str]) -> bool:
 
 def _num(v: float) -> str:
     return repr(float(v))
+
+
+def variable_attributes(v: FmuVariable) -> dict[str, str]:
+    """The ``name``, ``valueReference``, ``description``, ``causality``, ``variability``
+    and ``initial`` attributes of `v`: FMI 2.0's ``ScalarVariable`` and 3.0's ``Float64``
+    carry them alike."""
+    attrs = {"name": v.name, "valueReference": str(v.vr)}
+    if v.description:
+        attrs["description"] = v.description
+    attrs["causality"] = v.causality
+    attrs["variability"] = v.variability
+    if v.initial is not None:
+        attrs["initial"] = v.initial
+    return attrs
 
 
 def value_attributes(v: FmuVariable) -> dict[str, str]:
@@ -250,14 +264,7 @@ def model_description_xml(problem: DAEProblem, variables: list[FmuVariable], *,
         if v.state >= 0:
             index_of_state[v.state] = k + 1
     for v in variables:
-        attrs = {"name": v.name, "valueReference": str(v.vr)}
-        if v.description:
-            attrs["description"] = v.description
-        attrs["causality"] = v.causality
-        attrs["variability"] = v.variability
-        if v.initial is not None:
-            attrs["initial"] = v.initial
-        sv = ET.SubElement(mv, "ScalarVariable", attrs)
+        sv = ET.SubElement(mv, "ScalarVariable", variable_attributes(v))
         real = value_attributes(v)
         if v.derivative_of >= 0:
             real["derivative"] = str(index_of_state[v.derivative_of])

@@ -23,6 +23,7 @@ from acausal.fmi.model_description import (
     add_units_logs_experiment,
     structured_names,
     value_attributes,
+    variable_attributes,
 )
 
 if TYPE_CHECKING:
@@ -42,14 +43,7 @@ def fmi3_extra_references(problem: DAEProblem, variables: list[FmuVariable]
 
 
 def _float64(parent: ET.Element, v: FmuVariable) -> None:
-    attrs = {"name": v.name, "valueReference": str(v.vr)}
-    if v.description:
-        attrs["description"] = v.description
-    attrs["causality"] = v.causality
-    attrs["variability"] = v.variability
-    if v.initial is not None:
-        attrs["initial"] = v.initial
-    attrs.update(value_attributes(v))
+    attrs = {**variable_attributes(v), **value_attributes(v)}
     ET.SubElement(parent, "Float64", attrs)
 
 
