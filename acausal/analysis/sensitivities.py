@@ -45,6 +45,7 @@ from acausal.errors import (
     did_you_mean,
 )
 from acausal.solvers.initialization import assumed_start_message, initialize
+from acausal.solvers.mapped import PointMap
 from acausal.solvers.problem_functions import freeze, get_functions
 from acausal.solvers.result import ResultBase
 from acausal.solvers.simulation.casadi_runner import casadi_options
@@ -492,19 +493,18 @@ def output_sensitivities(problem: DAEProblem, outputs: Sequence[str], time: np.n
     P = problem
     N = len(time)
     cache = P._cache.setdefault("analysis_jacobians", {})
-    key = ("outputs", tuple(outputs), N)
-    fm = cache.get(key)
-    if fm is None:
+    key = ("outputs", tuple(outputs))
+    pm = cache.get(key)
+    if pm is None:
         y = ca.vertcat(*[P.outputs[n] for n in outputs])
-        f = ca.Function("acausal_output_jacobians", [P.t, P.x, P.z, P.p],
-                        [y, ca.jacobian(y, P.x), ca.jacobian(y, P.z), ca.jacobian(y, P.p)])
-        fm = f.map(N, "serial")
+        pm = PointMap(ca.Function(
+            "acausal_output_jacobians", [P.t, P.x, P.z, P.p],
+            [y, ca.jacobian(y, P.x), ca.jacobian(y, P.z), ca.jacobian(y, P.p)]))
         if len(cache) > 32:
             cache.clear()
-        cache[key] = fm
-    p_cols = (np.asarray(p, float).T if np.ndim(p) == 2
-              else np.repeat(np.reshape(p, (-1, 1)), N, axis=1))
-    vals, yx, yz, yp = (np.asarray(m.full()) for m in fm(time[None, :], X.T, Z.T, p_cols))
+        cache[key] = pm
+    p_cols = np.asarray(p, float).T if np.ndim(p) == 2 else np.asarray(p, float)
+    vals, yx, yz, yp = pm(N, time[None, :], X.T, Z.T, p_cols)
     n_out = len(outputs)
     values = vals.T.reshape(N, n_out)
     yx = yx.reshape(n_out, N, P.n_x).transpose(1, 0, 2) if P.n_x else np.zeros((N, n_out, 0))

@@ -55,7 +55,7 @@ from __future__ import annotations
 import copy
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import casadi as ca
@@ -71,6 +71,7 @@ from acausal.errors import (
     close_names,
     did_you_mean,
 )
+from acausal.solvers.mapped import PointMap
 from acausal.solvers.result import Result
 
 if TYPE_CHECKING:
@@ -157,8 +158,8 @@ def check_initial_point(problem: DAEProblem, fns: ProblemFunctions, t0: float,
     initialization solves to a tolerance as well)."""
     if not problem.bounds:
         return
-    names, lo, hi, f = _bounded(problem)
-    y, scale = (np.asarray(v, float).ravel() for v in f(t0, x0, z0, p))
+    names, lo, hi, pm = _bounded(problem)
+    y, scale = (np.asarray(v, float).ravel() for v in pm.function(t0, x0, z0, p))
     v = _first_violations(names, lo, hi, y[None, :], scale[None, :], np.array([t0]), rtol,
                           atol)
     if v:
@@ -172,26 +173,32 @@ def check_initial_point(problem: DAEProblem, fns: ProblemFunctions, t0: float,
 
 def violations(result: Result, rtol: float, atol: float) -> list[Violation]:
     """The first violation of each bounded variable over all rows of `result`, earliest
-    first (by row). Vectorized: one mapped CasADi call for the tolerances of all rows."""
+    first (by row).
+
+    A value within its bound passes whatever its tolerance, so the tolerances (one mapped
+    CasADi call) are computed only at the rows where some value lies beyond its bound: none
+    in a run that keeps its bounds, which then costs one comparison of the values.
+    """
     problem = result.problem
     n = len(result.time)
     if not problem.bounds or n == 0:
         return []
-    names, lo, hi, f = _bounded(problem)
+    names, lo, hi, pm = _bounded(problem)
     Y = np.column_stack([result[nm] for nm in names])
+    with np.errstate(invalid="ignore"):
+        rows = np.flatnonzero(((Y < lo) | (Y > hi)).any(axis=1))
+    if rows.size == 0:
+        return []
+    m = len(rows)
     p_rows = getattr(result, "_p_rows", None)
-    P = np.repeat(result.p[:, None], n, axis=1) if p_rows is None else p_rows.T
+    P = result._p if p_rows is None else p_rows[rows].T
     needs_z = problem.n_z > 0 and _depends_on_z(problem)
-    Z = result.z.T if needs_z else np.zeros((problem.n_z, n))
+    Z = result._zarr()[rows].T if needs_z else np.zeros((problem.n_z, m))
     with np.errstate(all="ignore"):
-        # the mapped function kept for the next run of this length (building it is O(n))
-        n_kept, fm = problem._cache.get("bounds_map", (None, None))
-        if n_kept != n:
-            fm = f.map(n)
-            problem._cache["bounds_map"] = (n, fm)
-        scale = np.asarray(fm(result.time[None, :], result.x.T, Z, P)[1],
-                           float).reshape(len(names), n).T
-    return _first_violations(names, lo, hi, Y, scale, result.time, rtol, atol)
+        scale = pm(m, result.time[rows][None, :], result._x[rows].T, Z, P)[1]
+    found = _first_violations(names, lo, hi, Y[rows], scale.reshape(len(names), m).T,
+                              result.time[rows], rtol, atol)
+    return [replace(v, row=int(rows[v.row])) for v in found]
 
 
 def check_result(result: Result, mode: str, rtol: float, atol: float,
@@ -318,9 +325,10 @@ def _error(result: Result, found: list[Violation], solver: str, extra: str = ""
         solver=solver)
 
 
-def _bounded(problem: DAEProblem) -> tuple[list[str], np.ndarray, np.ndarray, ca.Function]:
-    """Bounded names, their bounds, and ``(t, x, z, p) -> (y, s)`` (cached on the problem):
-    the values of the bounded outputs and the scales ``s_y`` of their absolute tolerance."""
+def _bounded(problem: DAEProblem) -> tuple[list[str], np.ndarray, np.ndarray, PointMap]:
+    """Bounded names, their bounds, and ``(t, x, z, p) -> (y, s)`` at many points (cached
+    on the problem): the values of the bounded outputs and the scales ``s_y`` of their
+    absolute tolerance."""
     cached = problem._cache.get("bounds_check")
     if cached is not None:
         return cached
@@ -334,7 +342,7 @@ def _bounded(problem: DAEProblem) -> tuple[list[str], np.ndarray, np.ndarray, ca
              + ca.mtimes(ca.fabs(ca.jacobian(y, problem.z)), ca.DM.ones(problem.n_z, 1)))
     f = ca.Function("acausal_bounds", [problem.t, problem.x, problem.z, problem.p],
                     [y, scale], ["t", "x", "z", "p"], ["y", "scale"])
-    cached = (names, lo, hi, f)
+    cached = (names, lo, hi, PointMap(f))
     problem._cache["bounds_check"] = cached
     return cached
 

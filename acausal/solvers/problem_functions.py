@@ -39,6 +39,7 @@ import numpy as np
 
 from acausal.solvers.c_build import compile_function
 from acausal.solvers.counters import BUILD_COUNTS
+from acausal.solvers.mapped import PointMap
 
 if TYPE_CHECKING:
     from acausal.problem import DAEProblem
@@ -203,7 +204,7 @@ class ProblemFunctions:
         self._output_functions: dict[str, ca.Function] = {}
         self._outputs_all: ca.Function | None = None
         self._z_accum: dict[int, ca.Function] = {}
-        self._z_map: dict[int, ca.Function] = {}
+        self._point_maps: dict[int, PointMap] = {}
         self.symbol_index = self._symbol_index()
 
     # Each form is built (and with codegen compiled) on first use only: a CVODES user never
@@ -412,6 +413,14 @@ class ProblemFunctions:
                 "acausal_outputs", [P.t, P.x, P.z, P.p], [ca.vertcat(*P.outputs.values())])
         return self._outputs_all
 
+    def at_points(self, f: ca.Function) -> PointMap:
+        """``f`` (one of these functions) evaluated at many points from numpy arrays
+        (:class:`~acausal.solvers.mapped.PointMap`, kept with its maps for the next call)."""
+        pm = self._point_maps.get(id(f))
+        if pm is None or pm.function is not f:
+            pm = self._point_maps[id(f)] = PointMap(f)
+        return pm
+
     def depends_on_z(self, name: str) -> bool:
         """Whether output `name` needs the algebraic variables."""
         return self.nz > 0 and bool(ca.depends_on(self.problem.outputs[name], self.problem.z))
@@ -419,16 +428,19 @@ class ProblemFunctions:
     # ------------------------------------------------------------------ z along a trajectory
     @property
     def _polish_step(self) -> ca.Function:
-        """``(z, t, x, p) -> (z, ok)``: z polished from a close guess by one Newton step and
-        one chord step (the same Jacobian), and whether the chord step passed the test of
-        :data:`Z_STEP_TOL` (``|step| <= Z_STEP_TOL (1 + |z|)``, inf-norms, finite).
+        """``(z, t, x, p) -> (z, step, |J|)``: z polished from a close guess by one Newton
+        step and one chord step (the same Jacobian ``J``), the chord step, and the sum of
+        ``|J|`` (finite or not); :meth:`polish_z` applies the test of :data:`Z_STEP_TOL` to
+        them (``|step| <= Z_STEP_TOL (1 + |z|)``, inf-norms, all finite) in numpy.
 
         Two residuals, one Jacobian and two solves of the (compiled) residual functions. The
         rootfinder behind :attr:`z_solver` differentiates the residual by forward sweeps and
         repeats the test afterwards: on the two-valve case (28 algebraic variables) it cost
         330 us per output point with C code and 500 us with SX functions, against 55-70 and
         180 us here, and polishing the 6,000 output points of a 60-s run was a third of the
-        run with C code.
+        run with C code. The test is left to numpy because, written with CasADi's logical
+        operations, it doubled the cost of the step (0.28 against 0.14 s for those 6,000
+        points, C code).
         """
         def build() -> ca.Function:
             zm, tm = ca.MX.sym("z", self.nz), ca.MX.sym("t")
@@ -436,13 +448,9 @@ class ProblemFunctions:
             jac = self.alg_jac_z(zm, tm, xm, pm)
             z1 = zm - ca.solve(jac, self.alg_of_z(zm, tm, xm, pm), Z_LINEAR_SOLVER)
             step = ca.solve(jac, self.alg_of_z(z1, tm, xm, pm), Z_LINEAR_SOLVER)
-            z2 = z1 - step
-            finite = ca.logic_and(ca.norm_1(step) + ca.norm_1(z2) < ca.inf,
-                                  ca.sum1(ca.sum2(ca.fabs(jac))) < ca.inf)
-            ok = ca.logic_and(ca.norm_inf(step) <= Z_STEP_TOL * (1 + ca.norm_inf(z2)),
-                              finite)
-            return ca.Function("acausal_zpolish", [zm, tm, xm, pm], [z2, ok],
-                               ["z_guess", "t", "x", "p"], ["z", "ok"])
+            return ca.Function("acausal_zpolish", [zm, tm, xm, pm],
+                               [z1 - step, step, ca.sum1(ca.sum2(ca.fabs(jac)))],
+                               ["z_guess", "t", "x", "p"], ["z", "step", "jac_abs_sum"])
         return self._get("polish_step", build)
 
     def polish_z(self, time: np.ndarray, X: np.ndarray, p: np.ndarray,
@@ -460,25 +468,25 @@ class ProblemFunctions:
         n = len(time)
         if self.nz == 0 or n == 0:
             return Z
-        fmap = self._z_map.get(n)
-        if fmap is None:
-            fmap = self._polish_step.map(n, "serial")
-            self._z_map = {n: fmap}
         Zin = np.asarray(Z, float)
         t = np.asarray(time, float)
         Xt = np.asarray(X, float).T
         p = np.asarray(p, float)
-        Pt = p.reshape(-1, 1) if p.ndim == 1 else p.T
+        Pt = p if p.ndim == 1 else p.T
         with np.errstate(all="ignore"):
-            zt, ok = fmap(Zin.T, t[None, :], Xt, Pt)
-        out = np.asarray(zt.full()).T.reshape(n, self.nz)
-        bad = ~((np.asarray(ok.full()).ravel() > 0) & np.all(np.isfinite(out), axis=1))
+            zt, step, jac_sum = self.at_points(self._polish_step)(n, Zin.T, t[None, :], Xt,
+                                                                  Pt)
+            small = (np.max(np.abs(step), axis=0, initial=0.0)
+                     <= Z_STEP_TOL * (1 + np.max(np.abs(zt), axis=0, initial=0.0)))
+        out = zt.T.reshape(n, self.nz)
+        bad = ~(small & np.isfinite(jac_sum.ravel()) & np.all(np.isfinite(out), axis=1)
+                & np.all(np.isfinite(step), axis=0))
         if bad.any():  # far from the solution: the rootfinder, from the integrator's value
             j = np.flatnonzero(bad)
             with np.errstate(all="ignore"):
-                again = np.asarray(self.z_solver.map(len(j), "serial")(
-                    Zin[j].T, t[j][None, :], Xt[:, j], Pt if Pt.shape[1] == 1 else Pt[:, j]
-                ).full()).T.reshape(len(j), self.nz)
+                again = self.at_points(self.z_solver)(
+                    len(j), Zin[j].T, t[j][None, :], Xt[:, j], Pt if Pt.ndim == 1 else Pt[:, j]
+                )[0].T.reshape(len(j), self.nz)
             fine = np.all(np.isfinite(again), axis=1)
             again[~fine] = Zin[j][~fine]
             out[j] = again

@@ -481,8 +481,8 @@ class Result(ResultBase):
             z = (self._zarr() if self._fns.depends_on_z(name)
                  else np.zeros((n, self.problem.n_z)))
             with np.errstate(all="ignore"):
-                val = np.asarray(f.map(n)(self.time[None, :], self._x.T, z.T, self._pmat())
-                                 ).ravel()
+                val = self._fns.at_points(f)(n, self.time[None, :], self._x.T, z.T,
+                                             self._pmat())[0].ravel()
         self._values[name] = val
         return val
 
@@ -495,7 +495,8 @@ class Result(ResultBase):
         f = self._fns.outputs_all()
         z = self._zarr() if self.problem.n_z else np.zeros((n, 0))
         with np.errstate(all="ignore"):
-            vals = np.asarray(f.map(n)(self.time[None, :], self._x.T, z.T, self._pmat()))
+            vals = self._fns.at_points(f)(n, self.time[None, :], self._x.T, z.T,
+                                          self._pmat())[0]
         for k, nm in enumerate(self.problem.outputs):
             self._values.setdefault(nm, vals[k].copy())
 

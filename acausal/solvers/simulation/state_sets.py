@@ -143,9 +143,9 @@ class StateSetRun:
                           ).reshape(len(idx), P.n_x)
             Z = np.vstack([b for b, kk in zip(blocks_z, blocks_k) if kk == k]
                           ).reshape(len(idx), P.n_z)
-            f = fns.outputs_all().map(len(idx))
             with np.errstate(all="ignore"):
-                out = np.asarray(f(time[idx][None, :], X.T, Z.T, p_rows[idx].T))
+                out = fns.at_points(fns.outputs_all())(len(idx), time[idx][None, :], X.T,
+                                                       Z.T, p_rows[idx].T)[0]
             for r, nm in enumerate(P.outputs):
                 if nm in values:
                     values[nm][idx] = out[r]
