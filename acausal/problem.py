@@ -422,17 +422,22 @@ class DAEProblem:
         given = self.outputs
         column = given.column if type(given) is ScalarOutputs else None
         if (column is not None and type(column) is ca.SX and column.shape == (len(given), 1)
-                and all(type(k) is str for k in given)):
+                and set(map(type, given)) <= {str}):
             outputs = dict(given)
         else:
             outputs, column = _scalar_outputs(dict(given))
         extra: list[ca.SX] = []   # the defaults, in the order they are added
-        for n, xi, di in zip(self.x_names, _split(self.x), _split(self.ode)):
-            for key, expr in ((n, xi), (f"der({n})", di)):
-                if key not in outputs:
-                    outputs[key] = expr
-                    extra.append(expr)
+        # (a column is split only when one of its names is missing: the code generator
+        # names them all, and splitting costs a conversion per entry)
+        if any(n not in outputs or f"der({n})" not in outputs for n in self.x_names):
+            for n, xi, di in zip(self.x_names, _split(self.x), _split(self.ode)):
+                for key, expr in ((n, xi), (f"der({n})", di)):
+                    if key not in outputs:
+                        outputs[key] = expr
+                        extra.append(expr)
         for names, syms in ((self.z_names, self.z), (self.p_names, self.p)):
+            if all(n in outputs for n in names):
+                continue
             for n, sym in zip(names, _split(syms)):
                 if n not in outputs:
                     outputs[n] = sym
@@ -456,7 +461,12 @@ class DAEProblem:
             raise ValueError("DAEProblem.initial_equation_names does not match "
                              "initial_equations")
         self.block_of_z = dict(self.block_of_z)
-        self.units = {str(k): str(v) for k, v in dict(self.units).items() if v}
+        units = self.units
+        if (type(units) is dict and set(map(type, units)) <= {str}
+                and set(map(type, units.values())) <= {str} and all(units.values())):
+            self.units = dict(units)  # (as the code generator gives them: no conversion)
+        else:
+            self.units = {str(k): str(v) for k, v in dict(units).items() if v}
         self.bounds = {str(k): (float(lo), float(hi)) for k, (lo, hi) in dict(self.bounds).items()}
         self._finish(ca.vertcat(column, *extra) if extra else column)
 
@@ -476,10 +486,10 @@ class DAEProblem:
             raise ValueError(
                 "DAEProblem expressions depend on symbols other than t, x, z, p (and xdot in "
                 f"initial_equations): {err}") from None
-        for what, expr in (("ode", self.ode), ("alg", self.alg),
-                           ("outputs", self._packed.sx_out(3))):
-            if self.xdot.numel() and ca.depends_on(ca.SX(expr), self.xdot):
-                raise ValueError(f"DAEProblem.{what} must not depend on xdot")
+        if self.xdot.numel():  # the outputs' expressions (``sx_out`` would be placeholders)
+            for what, expr in (("ode", self.ode), ("alg", self.alg), ("outputs", out_column)):
+                if ca.depends_on(ca.SX(expr), self.xdot):
+                    raise ValueError(f"DAEProblem.{what} must not depend on xdot")
         if self.events is not None:
             self._check_events()
         # Sizes as plain ints: SX.numel() goes through SWIG and is slow in hot paths.

@@ -21,6 +21,14 @@ from acausal.math import lt_noevent
 #: The independent variable, usable in any equation.
 time = ca.SX.sym("time")
 
+# CasADi's SX methods without their Python wrappers (one frame less per call; der() is
+# called once per state of a model)
+_C = getattr(ca, "_casadi", None)
+_is_symbolic = getattr(_C, "SX_is_symbolic", None) or ca.SX.is_symbolic
+_is_scalar = getattr(_C, "GenSX_is_scalar", None) or ca.SX.is_scalar
+_name = getattr(_C, "SX_name", None) or ca.SX.name
+_sym = getattr(_C, "GenSX_sym", None) or ca.SX.sym
+
 
 def connect(a: Any, b: Any) -> Connection | list[Connection]:
     """Join two connectors (or two equally long arrays of connectors).
@@ -45,20 +53,38 @@ def connect(a: Any, b: Any) -> Connection | list[Connection]:
     if a is b:
         raise ConnectError(f"connect({a._path}, {b._path}) in {level or '<top>'} at {src}: "
                            "a connector connected to itself")
-    if a._signature() != b._signature():
+    sig_a, signal = connect_signature(a)
+    if sig_a != connect_signature(b)[0]:
         raise ConnectError(
             f"connect({a._path}, {b._path}) in {level or '<top>'} at {src}: incompatible "
             f"connectors {type(a).__name__} and {type(b).__name__} "
             f"({a._describe()} vs {b._describe()})")
-    for side in (a, b):
-        if not (side._path.startswith(level + ".") or level == ""):
-            raise ConnectError(
-                f"connect({a._path}, {b._path}) in {level} at {src}: {side._path} is not a "
-                f"connector of {level} or of one of its components")
-    _check_causality(a, b, level, src)
+    if level:
+        prefix = level + "."
+        for side in (a, b):
+            if not side._path.startswith(prefix):
+                raise ConnectError(
+                    f"connect({a._path}, {b._path}) in {level} at {src}: {side._path} is not "
+                    f"a connector of {level} or of one of its components")
+    if signal:
+        _check_causality(a, b, level, src)
     c = Connection(a, b, level, src)
     rec.connections.append(c)
     return c
+
+
+def connect_signature(c: Connector) -> tuple[tuple, bool]:
+    """``c._signature()`` (what two connected connectors must share) and whether ``c`` has
+    a signal (input or output) member: what :func:`connect` checks. Kept on the instance
+    (``_connect_signature``) once worked out (a ground pin may be connected thousands of
+    times; its members do not change once elaborated); elaboration sets it for connectors
+    whose members are their class's declarations, from one instance of the class."""
+    hit = c.__dict__.get("_connect_signature")
+    if hit is None:
+        hit = c.__dict__["_connect_signature"] = (
+            c._signature(), any(m["decl"].kind in ("input", "output")
+                                for m in c._conn_members.values()))
+    return hit
 
 
 def _drives(c: Connector, kind: str, level: str) -> bool:
@@ -115,7 +141,7 @@ def der(x: Any) -> Any:
         raise ModelDefinitionError(f"der({x!r}): the argument is a number, not a variable")
     if type(x) is not ca.SX:  # SX(SX) through SWIG's overloads costs ~80 µs: only convert
         x = ca.SX(x)
-    if x.is_symbolic() and x.is_scalar():
+    if _is_symbolic(x) and _is_scalar(x):
         return _der_symbol(rec, x)
     syms = ca.symvar(x)
     vars_, dvars = [], []
@@ -145,7 +171,7 @@ def der(x: Any) -> Any:
 
 def _der_symbol(rec: Recorder, s: ca.SX) -> ca.SX:
     """The symbol ``der(s)`` of the variable ``s``, created and registered on first use."""
-    name = s.name()
+    name = _name(s)
     info = rec.by_name.get(name)
     if info is None:
         if name == "time":
@@ -168,7 +194,7 @@ def _der_symbol(rec: Recorder, s: ca.SX) -> ca.SX:
     if name in rec.derivatives:
         return rec.derivatives[name]
     dname = f"der({name})"
-    d = ca.SX.sym(dname)
+    d = _sym(dname)
     rec.derivatives[name] = d
     rec.register(dname, d, {"role": "derivative", "of": name, "component": info["component"],
                             "decl": info.get("decl"), "source": info.get("source", "")})

@@ -81,6 +81,12 @@ class Recorder:
         self.pres: dict[str, ca.SX] = {}
         self.discrete: set[str] = set()
         self.flags: dict[str, dict[str, Any]] = {}
+        #: The instances of partial classes met while elaborating (an error once the tree
+        #: exists, if one is a model).
+        self.partial_instances: list[Component] = []
+        #: Every instance elaborated, in the order they were created (depth first, in
+        #: declaration order).
+        self.instances: list[Component] = []
 
     def register(self, name: str, sym: ca.SX, info: dict[str, Any]) -> None:
         """Add the symbol ``sym`` called ``name``; a name can be registered only once."""

@@ -15,7 +15,7 @@ of every entry each time it crosses into CasADi or back, seconds at 10^5 outputs
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
@@ -26,7 +26,7 @@ from acausal.compiler.backend.events import (
     known_parameters,
     start_conditions,
 )
-from acausal.compiler.frontend.flat import FlatSystem, FlatVariable
+from acausal.compiler.frontend.flat import FlatSystem
 from acausal.compiler.gc_pause import gc_paused
 from acausal.compiler.structure.causal import CausalSystem
 from acausal.compiler.structure.graph import SymbolicGraph, located_equation, start_value
@@ -49,7 +49,7 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
     flat = cs.flat
     states = list(cs.states)
     z_idx: list[int] = []
-    alg: list[ca.SX] = []
+    alg: list[int] = []   # the residual equations of the torn blocks
     residual_names: list[str] = []
     block_of_z: dict[str, str] = {}
     assignments: list[tuple[int, int]] = []   # (equation, variable), in evaluation order
@@ -66,14 +66,16 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
             block_of_z[g.variables[v].name] = desc
         assignments.extend(torn.inner)
         for e in torn.residual_eqs:
-            alg.append(g.residuals[e])
+            alg.append(e)
             o = g.origins[e]
             residual_names.append(o.describe())  # as written (FlatEquation.describe)
-    assigned_syms = [g.symbols[v] for _, v in assignments]
-    assigned_defs = assignment_column(g, assignments)
+    # every variable's symbol as one column, sliced below: a list of scalars costs microseconds
+    # per element each time it is concatenated, a slice of a column a fraction of one
+    sym_col = _symbol_column(g)
+    assigned_defs = assignment_column(g, assignments, sym_col)
 
-    x = ca.vertcat(*[g.symbols[v] for v in states]) if states else ca.SX(0, 1)
-    z = ca.vertcat(*[g.symbols[v] for v in z_idx]) if z_idx else ca.SX(0, 1)
+    x = take(sym_col, states) if states else ca.SX(0, 1)
+    z = take(sym_col, z_idx) if z_idx else ca.SX(0, 1)
     params = list(flat.parameters)
     p_syms = [p.symbol for p in params] + [i.symbol for i in flat.inputs]
     p_names = [p.name for p in params] + [i.name for i in flat.inputs]
@@ -87,10 +89,7 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
     p_values = np.array(p_values + [k.value for k in known], float)
     p = ca.vertcat(*p_syms) if p_syms else ca.SX(0, 1)
 
-    ode = []
-    for v in states:
-        d = s.var_to_diff[v]
-        ode.append(g.symbols[d])
+    ode = [s.var_to_diff[v] for v in states]   # the derivatives' variables
 
     # outputs: every variable of the graph, every eliminated alias, every parameter
     out_names = [g.variables[v].name for v in range(s.n_vars)] + list(cs.reduced.eliminated)
@@ -105,33 +104,35 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
             ca.vertcat(*[cs.reduced.eliminated[n].variable.symbol for n in names]),
             eliminated))
 
-    n_ode, n_alg, n_out = len(ode), len(alg), len(out_names)
-    n_init = len(init_res)
-    # one column through the substitution: a Python list of CasADi scalars costs a
-    # conversion per element each way (seconds at 10^5 outputs), a column one object
-    exprs = ca.vertcat(_column(ode + alg + g.symbols[:s.n_vars]), eliminated,
-                       _column(init_res + ev_exprs))
-    if assigned_syms and exprs.numel():
-        exprs = substitute_forward([ca.vertcat(*assigned_syms)], [assigned_defs], [exprs])[0]
-    bounds = np.cumsum([0, n_ode, n_alg, n_out, n_init, len(ev_exprs)]).tolist()
-    ode_c, alg_c, out_c, init_c, ev_c = (exprs[a:b, 0] for a, b in zip(bounds, bounds[1:]))
-    ev_e = _split(ev_c)
-    outputs = ScalarOutputs(zip(out_names, _split(out_c)))
-    extra: list[int] = []   # entries of p added below, in the order they are added
-
-    def add(name: str, expr: ca.SX, at: int) -> None:
-        if name not in outputs:
-            outputs[name] = expr
-            extra.append(at)
-
+    # the parameters, discrete values and inputs that are outputs too (those not already
+    # named), as entries of p in the order they are added: appended to the output column
+    # before the substitution (which leaves them as they are), not concatenated after it
+    named = set(out_names)
+    extra: list[tuple[str, ca.SX, int]] = []
     for j, k in enumerate(known[:len(ev.discrete) if ev is not None else 0]):
-        add(k.name, k.symbol, d_offset + j)
-    for j, (prm, sym) in enumerate(zip(params, p_syms)):
-        add(prm.name, sym, j)
-    for j, i in enumerate(flat.inputs):
-        add(i.name, i.symbol, len(params) + j)
-    if len(outputs) == n_out + len(extra):  # else a name given twice: DAEProblem checks
-        outputs.column = ca.vertcat(out_c, take(p, extra)) if extra else out_c
+        extra.append((k.name, k.symbol, d_offset + j))
+    extra += [(prm.name, sym, j) for j, (prm, sym) in enumerate(zip(params, p_syms))]
+    extra += [(i.name, i.symbol, len(params) + j) for j, i in enumerate(flat.inputs)]
+    added = []
+    for name, sym, at in extra:
+        if name not in named:
+            named.add(name)
+            added.append((name, sym, at))
+    all_syms = sym_col if len(g.symbols) == s.n_vars else sym_col[:s.n_vars, 0]
+    out_col = ca.vertcat(all_syms, eliminated, take(p, [at for _, _, at in added])) \
+        if added else ca.vertcat(all_syms, eliminated)
+    # the parts travel as columns, each one object through the substitution: a Python list
+    # of CasADi scalars costs a conversion per element each way (seconds at 10^5 outputs)
+    exprs = [take(sym_col, ode) if ode else ca.SX(0, 1), _residual_column(g, alg), out_col,
+             _column(init_res), _column(ev_exprs)]
+    if assignments and sum(e.numel() for e in exprs):
+        exprs = substitute_forward([take(sym_col, [v for _, v in assignments])],
+                                   [assigned_defs], exprs)
+    ode_c, alg_c, out_c, init_c, ev_c = exprs
+    ev_e = _split(ev_c)
+    outputs = ScalarOutputs(zip(out_names + [name for name, _, _ in added], _split(out_c)))
+    if len(outputs) == out_c.numel():  # else a name given twice: DAEProblem checks
+        outputs.column = out_c
 
     _check_free([ode_c, alg_c], x, z, p, flat.time, "the generated equations")
 
@@ -141,7 +142,14 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
     all_vars = {v.name: v for v in flat.variables}
     for v in g.variables:
         all_vars.setdefault(v.name, v)
-    for name, var in all_vars.items():
+    units: dict[str, str] = {}
+    bounds: dict[str, tuple[float, float]] = {}
+    for name, var in all_vars.items():   # one pass: start values, units, bounds
+        if var.unit:
+            units[name] = var.unit
+        if var.min is not None or var.max is not None:
+            bounds[name] = (-np.inf if var.min is None else var.min,
+                            np.inf if var.max is None else var.max)
         if var.start is None or not var.start_given:
             continue
         if var.fixed:
@@ -179,9 +187,8 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
         events=events,
         structure=_structure_conditions(cs, p, p_names, p_values),
         initial_equation_names=[r.origin.describe() for r in cs.reduced.initial_equations],
-        units=_units(all_vars.values(), flat),
-        bounds={n: (-np.inf if v.min is None else v.min, np.inf if v.max is None else v.max)
-                for n, v in all_vars.items() if v.min is not None or v.max is not None},
+        units=_units(units, flat),
+        bounds=bounds,
     )
     start_conditions(problem)
     return problem
@@ -194,7 +201,8 @@ def solve_assignments(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]
     return _split(assignment_column(g, assignments))
 
 
-def assignment_column(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]) -> ca.SX:
+def assignment_column(g: SymbolicGraph, assignments: Sequence[tuple[int, int]],
+                      symbols: ca.SX | None = None) -> ca.SX:
     """The explicit solution of every assignment ``(equation, variable)`` of the plan, as
     one column in the order of ``assignments``: the same expressions as
     :meth:`SymbolicGraph.solve_for` one by one, built in a few vectorised CasADi calls
@@ -209,6 +217,8 @@ def assignment_column(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]) 
     divisions are one element-wise operation. Nonlinear (inverted) assignments keep
     :meth:`~SymbolicGraph.solve_for`. The parts stay columns (put in order by one indexing),
     never lists of scalars: each scalar crossing into or out of CasADi costs microseconds.
+    ``symbols``, when the caller has it, is the column of all of ``g.symbols`` (the assigned
+    variables are then sliced from it instead of concatenated again).
     """
     linear: list[int] = []
     other: list[int] = []
@@ -216,10 +226,12 @@ def assignment_column(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]) 
         (linear if g.kinds.get((e, v)) in _LINEAR else other).append(k)
     parts: list[ca.SX] = []
     if linear:
-        res = ca.vertcat(*[g.residuals[assignments[k][0]] for k in linear])
-        var = ca.vertcat(*[g.symbols[assignments[k][1]] for k in linear])
+        res = _residual_column(g, [assignments[k][0] for k in linear])
+        var = (take(symbols, [assignments[k][1] for k in linear]) if symbols is not None
+               else ca.vertcat(*[g.symbols[assignments[k][1]] for k in linear]))
         coef = ca.vertcat(*[g.coef[assignments[k]] for k in linear])
-        classes = _colour_classes(ca.jacobian_sparsity(res, var))
+        eqs = [assignments[k][0] for k in linear]
+        classes = _colour_pattern(len(linear), *_dependency_pattern(g, eqs, res, var))
         zeroed = ca.vertcat(*[ca.substitute(res[rows], var[rows], ca.SX.zeros(len(rows)))
                               for rows in classes])
         if len(classes) > 1:  # back to the order of ``linear``
@@ -235,6 +247,68 @@ def assignment_column(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]) 
     return col
 
 
+#: Equations with more unknowns than this are differentiated apart in
+#: :func:`_dependency_pattern`.
+_DENSE_ROW = 64
+
+
+def _dependency_pattern(g: SymbolicGraph, eqs: list[int], res: ca.SX, var: ca.SX
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of the nonzeros of ``d res / d var`` (``res`` the residuals of the
+    equations ``eqs`` of ``g``): CasADi's sparsity sweep, with the equations that have many
+    unknowns in the graph (a ground node's balance of all the flows meeting there) swept
+    apart from the others. One sweep of both grows with the square of the size past some
+    10^5 rows (7.5 s of the 23 s of code generation at 400k assignments); the pattern is
+    the same, row by row."""
+    inc = getattr(getattr(g, "structure", None), "incidence", None)
+    dense = (np.flatnonzero(np.fromiter((len(inc[e]) for e in eqs), dtype=np.int64,
+                                        count=len(eqs)) > _DENSE_ROW)
+             if inc is not None else np.zeros(0, dtype=np.int64))
+    if not len(dense) or len(dense) == len(eqs):
+        rows, cols = ca.jacobian_sparsity(res, var).get_triplet()
+        return np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
+    rows_all, cols_all = [], []
+    for part in (np.setdiff1d(np.arange(len(eqs)), dense), dense):
+        r, c = ca.jacobian_sparsity(take(res, part), var).get_triplet()
+        rows_all.append(part[np.asarray(r, dtype=np.int64)])
+        cols_all.append(np.asarray(c, dtype=np.int64))
+    return np.concatenate(rows_all), np.concatenate(cols_all)
+
+
+def _symbol_column(g: SymbolicGraph) -> ca.SX:
+    """Every variable's symbol of ``g`` as one column: the column alias elimination kept of
+    its unknowns (``AliasResult.unknown_vector``, where it has one) for the variables that
+    are still its variables, in its order (those added by index reduction after them
+    concatenated), else a concatenation of all."""
+    red = getattr(g, "reduced", None)
+    vector = getattr(red, "unknown_vector", None)
+    if vector is not None:
+        kept = red.variables
+        n = len(kept)
+        if 0 < n <= len(g.symbols) and all(a is v.symbol for a, v in zip(g.symbols, kept)):
+            col = vector()
+            if col.shape == (n, 1):
+                return col if n == len(g.symbols) else ca.vertcat(col, _column(g.symbols[n:]))
+    return _column(g.symbols)
+
+
+def _residual_column(g: SymbolicGraph, eqs: list[int]) -> ca.SX:
+    """The residuals of the equations ``eqs`` of ``g`` as a column: sliced from the column
+    alias elimination kept of them (:meth:`AliasResult.residual_vector`, whose entries the
+    graph's residuals are) when every one of them is still that residual (not one added or
+    rewritten by the structural passes: a differentiated or combined equation), else
+    concatenated."""
+    red = getattr(g, "reduced", None)   # (None too for a stand-in graph of a test)
+    if red is not None and eqs:
+        kept = red.equations
+        n = len(kept)
+        if all(e < n and g.residuals[e] is kept[e].residual for e in eqs):
+            col = red.residual_vector()
+            if col.numel() == n:
+                return take(col, eqs)
+    return _column([g.residuals[e] for e in eqs])
+
+
 def _column(exprs: list[ca.SX]) -> ca.SX:
     """``vertcat`` of the expressions (an empty column for none)."""
     return ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
@@ -248,35 +322,46 @@ def _split(col: ca.SX) -> list[ca.SX]:
 def _colour_classes(sp: ca.Sparsity) -> list[list[int]]:
     """Rows of a square dependency pattern (row i depends on column j) in classes such that
     no row of a class depends on the column of another row of the same class (greedy
-    colouring in row order; the diagonal is ignored)."""
-    n = sp.size1()
+    colouring in row order; the diagonal is ignored).
+
+    In row order only the neighbours before a row are coloured when it is, so each row
+    looks at those alone: the edges are put in that form (lower end by higher end) with
+    numpy, and a row without any takes colour 0 without a lookup."""
     rows, cols = sp.get_triplet()
-    neighbours: list[list[int]] = [[] for _ in range(n)]
-    for i, j in zip(rows, cols):
-        if i != j:
-            neighbours[i].append(j)
-            neighbours[j].append(i)
-    colour = [-1] * n
-    classes: list[list[int]] = []
+    return _colour_pattern(sp.size1(), np.asarray(rows, dtype=np.int64),
+                           np.asarray(cols, dtype=np.int64))
+
+
+def _colour_pattern(n: int, rows: np.ndarray, cols: np.ndarray) -> list[list[int]]:
+    """:func:`_colour_classes` of the ``n`` x ``n`` pattern with entries ``(rows[k],
+    cols[k])``."""
+    off = rows != cols
+    hi, lo = np.maximum(rows[off], cols[off]), np.minimum(rows[off], cols[off])
+    order = np.argsort(hi, kind="stable")
+    lower = lo[order].tolist()
+    ptr = np.searchsorted(hi[order], np.arange(n + 1)).tolist()
+    colour = [0] * n
+    classes: list[list[int]] = [[]]
     for i in range(n):
-        taken = {colour[j] for j in neighbours[i]}
+        a, b = ptr[i], ptr[i + 1]
         c = 0
-        while c in taken:
-            c += 1
+        if a != b:
+            taken = {colour[j] for j in lower[a:b]}
+            while c in taken:
+                c += 1
+            if c == len(classes):
+                classes.append([])
         colour[i] = c
-        if c == len(classes):
-            classes.append([])
         classes[c].append(i)
-    return classes
+    return classes if n else []
 
 
-def _units(variables: Iterable[FlatVariable], flat: FlatSystem) -> dict[str, str]:
-    """Declared unit by name: variables, derivatives (``"der(x)"``: unit of x over s), top-level
-    inputs and parameters."""
-    out = {v.name: v.unit for v in variables if v.unit}
-    out.update({u.name: u.unit for u in flat.inputs if u.unit})
-    out.update({q.name: q.unit for q in flat.parameters if q.unit})
-    return out
+def _units(units: dict[str, str], flat: FlatSystem) -> dict[str, str]:
+    """Declared unit by name: ``units`` (those of the variables and derivatives, ``"der(x)"``
+    carrying the unit of x over s) and those of the top-level inputs and parameters."""
+    units.update({u.name: u.unit for u in flat.inputs if u.unit})
+    units.update({q.name: q.unit for q in flat.parameters if q.unit})
+    return units
 
 
 def _structure_conditions(cs: CausalSystem, p: ca.SX, p_names: list[str],
@@ -335,12 +420,14 @@ def _structure_conditions(cs: CausalSystem, p: ca.SX, p_names: list[str],
 
 def _check_free(exprs: list[ca.SX], x, z, p, t, what: str, extra: ca.SX | None = None
                 ) -> None:
+    """Raise (a compiler bug, never a user error) if ``exprs`` contain symbols other than
+    those of ``x``, ``z``, ``p``, ``t`` and ``extra``: one CasADi function over them with
+    free symbols allowed says which are left, instead of a name lookup per symbol."""
     if not exprs:
         return
-    allowed = {s.name() for s in ca.symvar(ca.vertcat(x, z, p, t))}
-    if extra is not None and extra.numel():
-        allowed |= {s.name() for s in ca.symvar(extra)}
-    free = [s.name() for s in ca.symvar(ca.vertcat(*exprs)) if s.name() not in allowed]
-    if free:  # pragma: no cover - a compiler bug, never a user error
+    inputs = [x, z, p, t] + ([extra] if extra is not None and extra.numel() else [])
+    f = ca.Function("check_free", inputs, [_column(exprs)], {"allow_free": True})
+    if f.has_free():  # pragma: no cover - a compiler bug, never a user error
+        free = [str(s) for s in f.free_sx()]
         raise ModelDefinitionError(f"internal: {what} still contain unresolved symbols "
                                    f"{free[:10]}")

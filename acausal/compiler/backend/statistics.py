@@ -19,6 +19,8 @@ Definitions (also in the README):
 
 from __future__ import annotations
 
+from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from acausal.compiler.structure.causal import CausalSystem
@@ -153,31 +155,27 @@ class Statistics:
 def compute(cs: CausalSystem, path: str = "", exclude: tuple[str, ...] = ()) -> Statistics:
     """Statistics of the causal system ``cs``, restricted to the subtree ``path``."""
 
-    def inside(c: str, p: str) -> bool:  # the subtree test with exclusions
-        return in_subtree(c, p) and not any(in_subtree(c, e) for e in exclude)
-
+    inside = _subtree_test(path, exclude)
+    whole = not path and not exclude   # every test below is true: skipped in the big loops
     g = cs.graph
     s = g.structure
     state_set = set(cs.states)
     state_names = [g.variables[v].name for v in cs.states if inside(g.variables[v].component, path)]
-    tv = 0
-    for v in range(s.n_vars):
-        var = g.variables[v]
-        if v in state_set or var.kind in ("derivative", "instream"):
-            continue
-        if inside(var.component, path):
-            tv += 1
-    elim = [e for e in cs.reduced.eliminated.values()
-            if inside(e.variable.component, path) and e.variable.kind not in ("derivative",
-                                                                             "instream")]
-    alias = sum(1 for e in elim if e.kind in ("alias", "negated_alias"))
-    const = sum(1 for e in elim if e.kind in ("constant", "parameter"))
-    params = sum(1 for p in cs.flat.parameters if inside(p.component, path))
+    tv = sum(1 for v, var in enumerate(g.variables[:s.n_vars])
+             if v not in state_set and var.kind not in ("derivative", "instream")
+             and (whole or inside(var.component, path)))
+    elim = Counter(e.kind for e in cs.reduced.eliminated.values()
+                   if e.variable.kind not in ("derivative", "instream")
+                   and (whole or inside(e.variable.component, path)))
+    alias = elim["alias"] + elim["negated_alias"]
+    const = elim["constant"] + elim["parameter"]
+    params = len(cs.flat.parameters) if whole else sum(
+        1 for p in cs.flat.parameters if inside(p.component, path))
     lin, lin_t, nl, nl_t = [], [], [], []
     n_assign = 0
     kinds: dict[str, int] = {}
     for step in cs.steps:
-        if not all(inside(g.origins[e].component, path) for e in step.eqs):
+        if not whole and not all(inside(g.origins[e].component, path) for e in step.eqs):
             continue
         if step.kind == "assign":
             n_assign += 1
@@ -192,7 +190,7 @@ def compute(cs: CausalSystem, path: str = "", exclude: tuple[str, ...] = ()) -> 
         else:
             nl.append(step.size)
             nl_t.append(step.size_torn)
-    n_eq = sum(1 for o in g.origins if inside(o.component, path))
+    n_eq = len(g.origins) if whole else sum(1 for o in g.origins if inside(o.component, path))
     dummies = [g.variables[v].name for v in cs.selection.dummy_derivatives
                if inside(g.variables[v].component, path)]
     pres = cs.pantelides
@@ -223,6 +221,24 @@ def compute(cs: CausalSystem, path: str = "", exclude: tuple[str, ...] = ()) -> 
                             if cs.state_sets is not None else 0),
         timings=dict(cs.timings), warnings=_mentioning(cs.selection.warnings, path),
         state_selection=_mentioning(cs.selection.notes, path), _cs=cs)
+
+
+def _subtree_test(path: str, exclude: tuple[str, ...]) -> Callable[[str, str], bool]:
+    """``inside(component, path)``: whether ``component`` is in the subtree ``path`` and in
+    none of ``exclude``. The test of one component is computed once (a model has far fewer
+    components than variables and equations), and for the whole model (``path`` empty, no
+    exclusions) it is true without a test."""
+    if not path and not exclude:
+        return lambda c, p: True
+    known: dict[str, bool] = {}
+
+    def inside(c: str, p: str) -> bool:
+        ok = known.get(c)
+        if ok is None:
+            ok = known[c] = in_subtree(c, p) and not any(in_subtree(c, e) for e in exclude)
+        return ok
+
+    return inside
 
 
 def _mentioning(messages: list[str], path: str) -> list[str]:

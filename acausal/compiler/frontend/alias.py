@@ -155,6 +155,9 @@ class AliasResult:
     provenance: Provenance | None = field(default=None, repr=False, compare=False)
     _eliminated_vector: tuple[ca.SX, list[ca.SX]] | None = field(default=None, repr=False,
                                                                  compare=False)
+    _unknowns: ca.SX | None = field(default=None, repr=False, compare=False)
+    _incidence: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False,
+                                                            compare=False)
 
     def eliminated_vector(self) -> ca.SX:
         """The expressions of :attr:`eliminated` as one column, in its order: the column the
@@ -181,6 +184,27 @@ class AliasResult:
         return (ca.vertcat(*[e.residual for e in self.equations]) if self.equations
                 else ca.SX(0, 1))
 
+    def unknown_vector(self) -> ca.SX:
+        """The symbols of :attr:`variables` as one column (taken from the column the
+        elimination worked on: a ``vertcat`` of every symbol costs microseconds each)."""
+        u = self._unknowns
+        if u is not None and u.numel() == len(self.variables):
+            return u
+        return (ca.vertcat(*[v.symbol for v in self.variables]) if self.variables
+                else ca.SX(0, 1))
+
+    def incidence(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The CSR incidence (row pointer, columns) of :meth:`residual_vector` in
+        :meth:`unknown_vector`, what :func:`~acausal.compiler.symbolic.linear.sparsity`
+        would compute, as the elimination last computed it; None when it has none that is
+        current (or the equations or variables were changed since)."""
+        inc = self._incidence
+        if (inc is None or self._vector is None or len(inc[0]) != len(self.equations) + 1
+                or self._vector.numel() != len(self.equations)
+                or self._unknowns is None or self._unknowns.numel() != len(self.variables)):
+            return None
+        return inc
+
     @property
     def n_alias(self) -> int:
         return len(self.eliminated)
@@ -195,8 +219,35 @@ class AliasResult:
 
 
 def _rep_key(v: FlatVariable, has_der: bool, order: int) -> tuple:
+    """The representative order of a variable (smallest first): derivative appears, fixed
+    start, given start, declared model variable, fewer dots, declaration order."""
     return (0 if has_der else 1, 0 if v.fixed else 1, 0 if v.start_given else 1,
             0 if v.kind == "variable" else 1, v.name.count("."), order)
+
+
+class _RepKeys:
+    """:func:`_rep_key` (without the order) of every variable as rows of one integer array,
+    read once per variable instead of once per group member and round, and kept current
+    as elimination creates derivatives and representatives inherit start values."""
+
+    def __init__(self, variables: list[FlatVariable], der_of: dict[str, str]) -> None:
+        n = len(variables)
+        self.table = np.ones((n, 5), dtype=np.int64)
+        self.table[:, 0] = [0 if v.name in der_of else 1 for v in variables]
+        self.table[:, 1] = [0 if v.fixed else 1 for v in variables]
+        self.table[:, 2] = [0 if v.start_given else 1 for v in variables]
+        self.table[:, 3] = [0 if v.kind == "variable" else 1 for v in variables]
+        self.table[:, 4] = [v.name.count(".") for v in variables]
+
+    def append(self, v: FlatVariable, has_der: bool) -> None:
+        row = np.array([_rep_key(v, has_der, 0)[:5]], dtype=np.int64)
+        self.table = np.concatenate((self.table, row))
+
+    def has_derivative(self, i: int) -> None:
+        self.table[i, 0] = 0
+
+    def start_given(self, i: int) -> None:
+        self.table[i, 2] = 0
 
 
 @dataclass
@@ -225,7 +276,12 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
     R = flat.residuals() if origins else ca.SX(0, 1)
     U_all = ca.vertcat(*[v.symbol for v in variables]) if variables else ca.SX(0, 1)
     n_e = len(origins)
-    alive_v = [True] * len(variables)
+    alive_v = np.ones(len(variables), dtype=bool)
+    # the derivative variable of each variable (-1: none), for the propagation to der()
+    der_ix = np.full(len(variables), -1, dtype=np.int64)
+    for base, dname in der_of.items():
+        if base in by_name:
+            der_ix[by_name[base]] = by_name[dname]
     alive_e = np.ones(n_e, dtype=bool)
     is_der = [v.kind == "derivative" for v in variables]
     rounds_done: list[_Round] = []
@@ -238,6 +294,8 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
     dirty = np.arange(n_e)
     vidx = np.arange(len(variables))
     prov = Provenance(origins, variables)
+    keys = _RepKeys(variables, der_of)
+    current = False   # whether inc_e/inc_v is the incidence of the equations as they are
     while enabled and len(dirty) and len(vidx):
         rounds += 1
         eidx = dirty
@@ -248,6 +306,7 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
         keep = ~np.isin(inc_e, eidx)
         inc_e = np.concatenate((inc_e[keep], np.repeat(eidx, deg)))
         inc_v = np.concatenate((inc_v[keep], vidx[cols]))
+        current = True
         small = (deg == 1) | (deg == 2)
         cand = np.flatnonzero(small)
         if not len(cand):
@@ -264,7 +323,7 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
         r_now = len(rounds_done)
         prov.const_eq.append({})
         used_eq, new_var, new_kind, new_eq, from_val, from_var = _groups(
-            alias_rows, const_eq, variables, der_of, geq, prov.const_eq[r_now])
+            alias_rows, const_eq, variables, keys, geq, prov.const_eq[r_now])
         u = alias_rows[4]
         prov.edges.append(list(zip(alias_rows[1][u].tolist(), alias_rows[2][u].tolist(),
                                    geq[alias_rows[0][u]].tolist())))
@@ -287,13 +346,14 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
                (int(geq[eq_for_var[a]]) if a in eq_for_var else None)
                for a, le in zip(new_var, new_eq)]
         # derivative propagation: der(m) = s * der(rep) (created if missing), or 0 for constants
-        alias_of = {pos: (rep, s) for pos, rep, s in from_var}
+        d_of = der_ix[np.asarray(new_var, dtype=np.int64)]
+        hits = np.flatnonzero(d_of >= 0)
+        hits = hits[alive_v[d_of[hits]]].tolist()   # members whose derivative remains
+        alias_of = {pos: (rep, s) for pos, rep, s in from_var} if hits else {}
         created: list[ca.SX] = []
-        for pos in range(len(new_var)):
-            dname = der_of.get(variables[new_var[pos]].name)
-            if dname is None or not alive_v[by_name[dname]]:
-                continue
-            prov.der_base[by_name[dname]] = new_var[pos]
+        for pos in hits:
+            d = int(d_of[pos])
+            prov.der_base[d] = new_var[pos]
             if pos not in alias_of:
                 zero.append(len(new_var))
                 new_kind.append("constant")
@@ -306,14 +366,18 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
                                       "derivative", rv.component, rv.source,
                                       derivative_of=rep_name)
                     variables.append(dv)
-                    alive_v.append(True)
+                    alive_v = np.append(alive_v, True)
+                    der_ix = np.append(der_ix, -1)
+                    der_ix[rep] = len(variables) - 1
                     is_der.append(True)
                     by_name[dv.name] = len(variables) - 1
+                    keys.append(dv, dv.name in der_of)
                     der_of[rep_name] = dv.name
+                    keys.has_derivative(rep)
                     created.append(dv.symbol)
                 from_var.append((len(new_var), by_name[der_of[rep_name]], s))
                 new_kind.append("alias" if s > 0 else "negated_alias")
-            new_var.append(by_name[dname])
+            new_var.append(d)
             src.append(None)
         if created:
             U_all = ca.vertcat(U_all, *created)
@@ -337,9 +401,8 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
         at[order] = np.arange(len(order))
         exprs = take(ca.vertcat(*parts), at)
         rounds_done.append(_Round(new_var, new_kind, src, exprs))
-        for a in new_var:
-            alive_v[a] = False
-            prov.round_of[a] = r_now
+        alive_v[new_var] = False
+        prov.round_of.update(dict.fromkeys(new_var, r_now))
         if used_eq:
             alive_e[geq[np.fromiter(used_eq, dtype=np.int64, count=len(used_eq))]] = False
         # substitute into the remaining equations that contain an eliminated variable; only
@@ -350,6 +413,7 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
         if len(dirty):
             idx = dirty.tolist()
             R[idx, 0] = ca.substitute(take(R, idx), take(U_all, new_var), exprs)
+            current = False
             old = inc_v[np.isin(inc_e, dirty)]
             vidx = np.unique(np.concatenate((old[~gone[old]],
                                              np.array([v for _, v, _ in from_var],
@@ -358,6 +422,10 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
             break
     eliminated, elim_vector = _resolve_chains(rounds_done, variables, origins, U_all)
     rem_vars = [v for v, a in zip(variables, alive_v) if a]
+    alive_var = np.flatnonzero(alive_v)
+    U_rem = take(U_all, alive_var) if len(alive_var) else ca.SX(0, 1)
+    incidence = (_remaining_incidence(inc_e, inc_v, alive_e, alive_v)
+                 if current or (enabled and not rounds) else None)
     alive = np.flatnonzero(alive_e).tolist()
     R_rem = take(R, alive) if alive else ca.SX(0, 1)
     rem_eqs = [ReducedEquation(r, origins[i])
@@ -365,7 +433,25 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
     init = _substitute_initial(flat, rounds_done, U_all)
     if rounds_done:
         del prov.edges[len(rounds_done):], prov.const_eq[len(rounds_done):]
-    return AliasResult(rem_vars, rem_eqs, eliminated, init, rounds, R_rem, prov, elim_vector)
+    return AliasResult(rem_vars, rem_eqs, eliminated, init, rounds, R_rem, prov, elim_vector,
+                       U_rem, incidence)
+
+
+def _remaining_incidence(inc_e: np.ndarray, inc_v: np.ndarray, alive_e: np.ndarray,
+                         alive_v: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The CSR incidence of the remaining equations in the remaining unknowns (both in
+    their order), from the incidence of every analysed equation (COO, current); None if it
+    names an eliminated unknown (not expected: such an equation was substituted)."""
+    sel = alive_e[inc_e]
+    e, v = inc_e[sel], inc_v[sel]
+    if not alive_v[v].all():
+        return None
+    row = (np.cumsum(alive_e) - 1)[e]
+    col = (np.cumsum(alive_v) - 1)[v]
+    order = np.lexsort((col, row))
+    counts = np.bincount(row, minlength=int(alive_e.sum()))
+    return (np.concatenate(([0], np.cumsum(counts))).astype(np.int64),
+            col[order].astype(np.int64))
 
 
 def _classify(info: LinearInfo, gvar: np.ndarray, is_der: np.ndarray
@@ -431,7 +517,7 @@ def _spanning_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _groups(alias_rows: tuple[np.ndarray, ...], const_eq: tuple[np.ndarray, ...],
-            variables: list[FlatVariable], der_of: dict[str, str], geq: np.ndarray,
+            variables: list[FlatVariable], rep_keys: _RepKeys, geq: np.ndarray,
             const_src: dict[int, int]) -> tuple[dict[int, str], list[int], list[str],
                                                 list[int | None], list[tuple[int, int, float]],
                                                 list[tuple[int, int, float]]]:
@@ -489,8 +575,7 @@ def _groups(alias_rows: tuple[np.ndarray, ...], const_eq: tuple[np.ndarray, ...]
     g_c, f_c = np.unique(grank[at_c], return_index=True)
     m0_at[g_c] = at_c[f_c]
     # the representative of each other group: the smallest _rep_key
-    keys = np.array([_rep_key(variables[m], variables[m].name in der_of, m)[:5]
-                     for m in vl], dtype=np.int64).reshape(n, 5)
+    keys = rep_keys.table[verts]
     by_key = np.lexsort((verts, keys[:, 4], keys[:, 3], keys[:, 2], keys[:, 1], keys[:, 0],
                          grank))
     g_r, f_r = np.unique(grank[by_key], return_index=True)
@@ -528,16 +613,20 @@ def _groups(alias_rows: tuple[np.ndarray, ...], const_eq: tuple[np.ndarray, ...]
     needs = ~cg & (member != rep_at[grank]) & (keys[:, 2] == 0)
     needs &= keys[rep_at[grank], 2] == 1
     for i in np.flatnonzero(needs).tolist():
-        rep = variables[vl[rep_at[grank[i]]]]
-        _merge_start(rep, variables[vl[i]], float(rel[i]))
+        r = vl[rep_at[grank[i]]]
+        if _merge_start(variables[r], variables[vl[i]], float(rel[i])):
+            rep_keys.start_given(r)
     return used_eq, new_var, new_kind, new_eq, from_val, from_var
 
 
-def _merge_start(rep: FlatVariable, m: FlatVariable, s: float) -> None:
-    """The representative inherits a start value (as a guess) from an alias member."""
+def _merge_start(rep: FlatVariable, m: FlatVariable, s: float) -> bool:
+    """The representative inherits a start value (as a guess) from an alias member
+    (returns whether it did)."""
     if not rep.start_given and m.start_given and m.start is not None:
         rep.start = s * m.start
         rep.start_given = True
+        return True
+    return False
 
 
 def _resolve_chains(rounds: list[_Round], variables: list[FlatVariable],
@@ -559,9 +648,9 @@ def _resolve_chains(rounds: list[_Round], variables: list[FlatVariable],
     for r in rounds:
         split = ca.vertsplit(r.exprs)
         entries += split
-        for a, kind, e, expr in zip(r.var, r.kind, r.eq, split):
-            v = variables[a]
-            eliminated[v.name] = Eliminated(v, expr, kind, origins[e] if e is not None else None)
+        vs = [variables[a] for a in r.var]
+        eqs = [origins[e] if e is not None else None for e in r.eq]
+        eliminated.update(zip([v.name for v in vs], map(Eliminated, vs, split, r.kind, eqs)))
     if not rounds:
         return eliminated, None
     column = ca.vertcat(*[r.exprs for r in rounds])

@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 import acausal.math as acmath
+from acausal.compiler.frontend.fast_sx import EQ_SIDES
 from acausal.compiler.frontend.flat import FlatAssert, FlatWhen, FlatWhenBranch
 from acausal.errors import (
     ModelDefinitionError,
@@ -141,16 +142,6 @@ def _class_of(qualname: str) -> str:
     return parts[-2] if len(parts) >= 2 else parts[0]
 
 
-def _innermost_frame(gen: Any) -> Any:
-    """The frame of the innermost generator a ``yield from`` chain is suspended in."""
-    frame = gen.gi_frame
-    sub = getattr(gen, "gi_yieldfrom", None)
-    while sub is not None and hasattr(sub, "gi_frame") and sub.gi_frame is not None:
-        frame = sub.gi_frame
-        sub = getattr(sub, "gi_yieldfrom", None)
-    return frame
-
-
 @dataclass
 class CollectedItems:
     """What one model's ``equations()`` produced: continuous equations, discrete equations
@@ -179,16 +170,30 @@ def collect_items(inst: Model, method: str, recorder: Recorder) -> CollectedItem
         return _collect(inst, method, recorder)
 
 
+def collect_active(inst: Model, method: str, recorder: Recorder) -> CollectedItems:
+    """:func:`collect_items` for a caller that has entered ``recording(recorder)`` already
+    (elaboration collects every model of a tree inside one)."""
+    return _collect(inst, method, recorder)
+
+
+_C = getattr(ca, "_casadi", None)
+#: ``SX.op`` without its Python wrapper.
+_op = getattr(_C, "SX_op", None) or ca.SX.op
+
+
 #: ``(code, instruction offset) -> (file:line, class)`` of the yield statements met so far
 #: (a code object and an offset in it always mean the same line; kept for the process).
 _SOURCES: dict[tuple[Any, int], tuple[str, str]] = {}
 
 
+def _default_source(inst: Model, method: str) -> tuple[str, Any]:
+    """``file:line`` of the definition of ``inst``'s ``method`` and its code object."""
+    code = getattr(type(inst), method).__code__
+    return f"{code.co_filename}:{code.co_firstlineno}", code
+
+
 def _collect(inst: Model, method: str, recorder: Recorder) -> CollectedItems:
     out = CollectedItems()
-    fn = getattr(type(inst), method)
-    code = fn.__code__
-    default_src = f"{code.co_filename}:{code.co_firstlineno}"
     prev = recorder.current
     recorder.current = inst
     ctx = _Context(inst, recorder, method)
@@ -197,12 +202,20 @@ def _collect(inst: Model, method: str, recorder: Recorder) -> CollectedItems:
         result = getattr(inst, method)()
         if inspect.isgenerator(result):
             gen = result
-            while True:
-                try:
-                    item = next(gen)
-                except StopIteration:
-                    break
-                frame = _innermost_frame(gen)
+            path = inst._path
+            equations = out.equations
+            # no discrete variable in the model: every equation is a continuous one
+            continuous = method != "equations" or not recorder.discrete
+            sides, sx, eq_op = EQ_SIDES, ca.SX, ca.OP_EQ
+            for item in gen:
+                frame = gen.gi_frame
+                sub = gen.gi_yieldfrom
+                while sub is not None:  # the innermost generator of a yield-from chain
+                    f = getattr(sub, "gi_frame", None)
+                    if f is None:
+                        break
+                    frame = f
+                    sub = getattr(sub, "gi_yieldfrom", None)
                 if frame is not None:
                     # one line-table decode and one string per yield statement, not per item
                     key = (frame.f_code, frame.f_lasti)
@@ -214,11 +227,30 @@ def _collect(inst: Model, method: str, recorder: Recorder) -> CollectedItems:
                                                _class_of(frame.f_code.co_qualname))
                     src, cls = hit
                 else:
-                    src, cls = default_src, type(inst).__name__
+                    src, cls = _default_source(inst, method)[0], type(inst).__name__
+                if type(item) is sx:
+                    # the common case: ``a == b`` of scalars, its sides as the fast
+                    # operators recorded them
+                    m = sides.pop(id(item), None)
+                    if m is not None and m[0] is item:
+                        try:  # SX.op() asserts a scalar: one call, not is_scalar() too
+                            is_eq = _op(item) == eq_op
+                        except RuntimeError:
+                            is_eq = False
+                    else:
+                        is_eq = False
+                    if is_eq:
+                        eq = RawEquation(m[1], m[2], path, cls, src)
+                        if continuous:
+                            equations.append(eq)
+                        else:
+                            _append(out, eq, ctx)
+                        continue
                 _add_items(out, item, ctx, cls, src)
         elif result is None:
             pass
         else:
+            default_src, code = _default_source(inst, method)
             _add_items(out, result, ctx, _class_of(code.co_qualname), default_src)
     except (ModelDefinitionError, ParameterError):
         raise

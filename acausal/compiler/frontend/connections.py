@@ -29,13 +29,16 @@ from acausal.errors import ModelDefinitionError
 from acausal.functions import smooth_max
 from acausal.lang.components import Component, Connector
 from acausal.lang.operators import inStream
-from acausal.lang.recording import Connection, Recorder, recording
+from acausal.lang.recording import Recorder, recording
 
 #: Flow below which the stream mixing rule is regularised (kg/s for fluid ports).
 STREAM_FLOW_EPS = 1e-10
 
 
 _ZERO = ca.SX(0)  # the right-hand side of every sum of flows (SX(0) costs ~10 µs each)
+
+#: ``SX.binary`` without its Python wrapper (what ``a + b`` of two SX calls).
+_add = getattr(getattr(ca, "_casadi", None), "SX_binary", None) or ca.SX.binary
 
 
 def _sx(x) -> ca.SX:
@@ -91,11 +94,11 @@ class _UnionFind:
         self.parent[rb] = ra
 
 
-def _owner(c: Connector) -> Component | None:
-    return c._parent
-
-
 def _all_connectors(top: Component) -> list[Connector]:
+    """The connectors of the tree rooted at ``top``, depth first in declaration order."""
+    order = top.__dict__.get("_instances")  # the tree in that order, kept by elaboration
+    if order is not None:
+        return [c for c in order if isinstance(c, Connector)]
     out: list[Connector] = []
     stack = [top]
     while stack:
@@ -118,50 +121,69 @@ def connection_equations(top: Component, recorder: Recorder) -> ConnectionResult
 
 
 def _connection_equations(top: Component, rec: Recorder) -> ConnectionResult:
+    flat_eq = FlatEquation
+
     def make(lhs, rhs, component, source, kind, label):
-        return FlatEquation(_sx(lhs), _sx(rhs), component or "", source, "", kind, label)
+        return flat_eq(_sx(lhs), _sx(rhs), component or "", source, "", kind, label)
 
     res = ConnectionResult()
     uf = _UnionFind()
+    parent, order = uf.parent, uf.order
     by_key: dict[tuple[str, str], Connector] = {}
     level_of: dict[tuple[str, str], str] = {}
     source_of: dict[tuple[str, str], str] = {}
 
-    def element(c: Connector, conn: Connection) -> tuple[str, str]:
-        owner = _owner(c)
-        side = "outside" if owner is not None and owner._path == conn.level else "inside"
-        key = (c._path, side)
-        by_key[key] = c
-        level_of[key] = conn.level
-        source_of.setdefault(key, conn.source)
-        uf.add(key)
-        return key
-
     for conn in rec.connections:
-        uf.union(element(conn.a, conn), element(conn.b, conn))
+        level = conn.level
+        roots = []
+        for c in (conn.a, conn.b):  # the two elements, added to the union-find
+            owner = c._parent
+            key = (c._path, "outside" if owner is not None and owner._path == level
+                   else "inside")
+            by_key[key] = c
+            level_of[key] = level
+            if key not in parent:
+                parent[key] = key
+                order[key] = len(order)
+                source_of[key] = conn.source
+            root = parent[key]
+            roots.append(key if root is key else uf.find(key))
+        ra, rb = roots
+        if ra != rb:
+            if order[ra] > order[rb]:
+                ra, rb = rb, ra
+            parent[rb] = ra
 
     groups: dict[tuple[str, str], list[tuple[str, str]]] = {}
-    for key in uf.parent:
-        groups.setdefault(uf.find(key), []).append(key)
-    sets = [sorted(g, key=lambda k: uf.order[k]) for g in groups.values()]
-    sets.sort(key=lambda g: uf.order[g[0]])
+    find = uf.find
+    for key, up in parent.items():
+        root = key if up is key else find(key)
+        g = groups.get(root)
+        if g is None:
+            groups[root] = [key]
+        else:
+            g.append(key)
+    # a group lists its keys in the order they were added; its root is its first key
+    sets = list(groups.values())
+    sets.sort(key=lambda g: order[g[0]])
 
     # connectors never connected as inside connectors form singleton sets
     for c in _all_connectors(top):
         key = (c._path, "inside")
-        if key in uf.parent:
+        if key in parent:
             continue
         by_key[key] = c
-        owner = _owner(c)
+        owner = c._parent
         grand = owner._parent if owner is not None else None
         level_of[key] = grand._path if grand is not None else None
         sets.append([key])
-        is_signal_input = any(m["decl"].kind == "input" for m in c._conn_members.values())
+        members = c._conn_members.values()
+        is_signal_input = any(m["decl"].kind == "input" for m in members)
         if grand is None and is_signal_input:
-            for m in c._conn_members.values():
+            for m in members:
                 if m["decl"].kind == "input":
                     res.top_inputs.update(s.name() for s in m["symbols"])
-        elif c._flow_symbols() or is_signal_input:
+        elif is_signal_input or any(m["decl"].kind == "flow" for m in members):
             res.unconnected.append(c._path)
 
     inside_set: dict[str, list[tuple[str, str]]] = {}
@@ -170,50 +192,59 @@ def _connection_equations(top: Component, rec: Recorder) -> ConnectionResult:
             if key[1] == "inside":
                 inside_set[key[0]] = s
 
-    def count(level: str | None, n: int) -> None:
-        if level is not None:
-            res.per_level_count[level] = res.per_level_count.get(level, 0) + n
-
+    per_level = res.per_level_count
+    equations = res.equations
     for s in sets:
         conns = [by_key[k] for k in s]
         level = level_of[s[0]]
         src = source_of.get(s[0], "")
-        if len(s) > 1:
-            res.sets.append([f"{k[0]}{'' if k[1] == 'inside' else ' (outside)'}" for k in s])
+        comp = level or ""
+        multi = len(s) > 1
+        if multi:
+            res.sets.append([k[0] if k[1] == "inside" else k[0] + " (outside)" for k in s])
         first = conns[0]
+        n_eq = 0
         for name, m in first._conn_members.items():
             kind = m["decl"].kind
-            syms = [c._conn_members[name]["symbols"] for c in conns]
             if kind in ("potential", "input", "output"):
-                for other in range(1, len(conns)):
-                    for a, b in zip(syms[0], syms[other]):
-                        res.equations.append(make(a, b, level, src, "connect",
-                                                  f"connect {conns[0]._path} = "
-                                                  f"{conns[other]._path}"))
-                        count(level, 1)
+                if not multi:
+                    continue
+                syms0 = m["symbols"]
+                for other in conns[1:]:
+                    label = f"connect {first._path} = {other._path}"
+                    for a, b in zip(syms0, other._conn_members[name]["symbols"]):
+                        equations.append(flat_eq(a, b, comp, src, "", "connect", label))
+                        n_eq += 1
             elif kind == "flow":
+                syms = [c._conn_members[name]["symbols"] for c in conns]
+                if multi:
+                    fcomp, fkind = comp, "connect"
+                    label = f"sum of flows {name} at {' + '.join([c._path for c in conns])}"
+                else:
+                    owner = first._parent
+                    fcomp, fkind = (owner._path if owner else ""), "flow_zero"
+                    label = f"{first._path} unconnected: {name} = 0"
+                inside = [key[1] == "inside" for key in s]
                 for k in range(len(syms[0])):
-                    total = 0
-                    for key, sy in zip(s, syms):
-                        total = total + (sy[k] if key[1] == "inside" else -sy[k])
-                    res.equations.append(make(total, 0, level if len(s) > 1 else
-                                              (by_key[s[0]]._parent._path
-                                               if by_key[s[0]]._parent else ""),
-                                              src, "connect" if len(s) > 1 else "flow_zero",
-                                              f"sum of flows {name} at "
-                                              f"{' + '.join(c._path for c in conns)}"
-                                              if len(s) > 1 else
-                                              f"{conns[0]._path} unconnected: {name} = 0"))
-                    count(level, 1)
+                    # the sum of the signed flows, as 0 + a + b + ... builds it (0 + a is
+                    # a in CasADi: start from the first term)
+                    terms = [sy[k] if ins else -sy[k] for ins, sy in zip(inside, syms)]
+                    total = terms[0]
+                    for term in terms[1:]:
+                        total = _add(ca.OP_ADD, total, term)
+                    equations.append(flat_eq(total, _ZERO, fcomp, src, "", fkind, label))
+                    n_eq += 1
             elif kind == "stream":
                 for key, c in zip(s, conns):
                     if key[1] != "outside":
                         continue
+                    label = f"stream {name} out of {c._path}"
                     for k, sym in enumerate(c._conn_members[name]["symbols"]):
                         mix = _mix(rec, s, by_key, name, k, exclude=key)
-                        res.equations.append(make(sym, mix, level, src, "stream",
-                                                  f"stream {name} out of {c._path}"))
-                        count(level, 1)
+                        equations.append(make(sym, mix, level, src, "stream", label))
+                        n_eq += 1
+        if n_eq and level is not None:
+            per_level[level] = per_level.get(level, 0) + n_eq
 
     # inStream definitions; defining one may request another (outside connectors), so iterate
     done: set[str] = set()

@@ -21,7 +21,8 @@ records modifications. Elaboration is the compiler's first pass:
 which is active (:func:`~acausal.lang.recording`) while the user's code runs.
 
 While models are elaborated, CasADi's ``SX`` arithmetic takes a fast path
-(:func:`fast_sx_operators`); it is installed for the duration of an elaboration only.
+(:func:`~acausal.compiler.frontend.fast_sx.fast_sx_operators`); it is installed for the
+duration of an elaboration only.
 """
 
 from __future__ import annotations
@@ -30,7 +31,6 @@ import contextlib
 import inspect
 import math
 import numbers
-import threading
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -38,7 +38,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from acausal.compiler.frontend.collect import RawEquation, collect_equations, collect_items
+from acausal.compiler.frontend.collect import RawEquation, collect_active
+from acausal.compiler.frontend.fast_sx import fast_sx_operators
 from acausal.compiler.frontend.flat import FlatAssert, FlatWhen
 from acausal.errors import (
     ModelDefinitionError,
@@ -55,90 +56,17 @@ from acausal.lang.declarations import (
     StructuralParameter,
     Variable,
 )
+from acausal.lang.operators import connect_signature
 from acausal.lang.recording import Recorder, recording
 from acausal.units import convert_value
 
 _MISSING = object()
 
+#: The modifications of an instance that has none (read only: never written to).
+_NO_MODS: dict[str, Any] = {}
 
-# --------------------------------------------------------------------------------------
-# Fast CasADi operators, installed while models are elaborated
-# --------------------------------------------------------------------------------------
-
-_BINARY = {"__add__": (ca.OP_ADD, False), "__radd__": (ca.OP_ADD, True),
-           "__sub__": (ca.OP_SUB, False), "__rsub__": (ca.OP_SUB, True),
-           "__mul__": (ca.OP_MUL, False), "__rmul__": (ca.OP_MUL, True),
-           "__truediv__": (ca.OP_DIV, False), "__rtruediv__": (ca.OP_DIV, True),
-           "__eq__": (ca.OP_EQ, False)}
-_FAST_OPERANDS = {ca.SX, float, int}
-
-
-class _FastOperators:
-    """How many elaborations use the fast operators now, and the operators they replaced."""
-
-    def __init__(self) -> None:
-        self.lock = threading.Lock()
-        self.depth = 0
-        self.saved: dict[str, Any] = {}
-
-
-_fast = _FastOperators()
-
-
-def _fast_method(name: str, op: int, swap: bool) -> Any:
-    """``SX.<name>`` that calls ``SX.binary(op, ...)`` for SX/float/int operands."""
-    original = getattr(ca.SX, name)
-    # SWIG's own entry point when there is one (ca.SX.binary only forwards to it: one Python
-    # frame less per operation)
-    binary = getattr(getattr(ca, "_casadi", None), "SX_binary", None) or ca.SX.binary
-
-    def method(self: ca.SX, other: Any) -> Any:
-        if type(other) in _FAST_OPERANDS:
-            return binary(op, other, self) if swap else binary(op, self, other)
-        return original(self, other)
-
-    method.__name__ = name
-    return method
-
-
-@contextlib.contextmanager
-def fast_sx_operators() -> Iterator[None]:
-    """Route the arithmetic operators of ``casadi.SX`` straight to ``SX.binary`` while models
-    are elaborated.
-
-    SWIG's overload resolution makes ``a + b`` or ``a == b`` on two SX cost about 30 µs, six
-    times the operation itself; the equations of a large model are built from hundreds of
-    thousands of them. Only SX, float and int operands take the direct route (the same
-    C++ operation, with the same results and errors); everything else goes to CasADi's own
-    operator.
-
-    Scope: the operators are class attributes of ``casadi.SX``, so while they are installed
-    every thread sees them (with the same results). They are installed when the first
-    elaboration enters this context and the originals are restored when the last one leaves;
-    nothing is installed at import. Re-entrant, and thread-safe: a lock guards the count of
-    elaborations inside, so that two threads elaborating at once neither install the fast
-    operators twice (saving the fast ones as "originals") nor restore them while the other is
-    still inside.
-    """
-    with _fast.lock:
-        if _fast.depth == 0:
-            _fast.saved = {}
-            for name, (op, swap) in _BINARY.items():
-                _fast.saved[name] = ca.SX.__dict__.get(name)  # None: inherited from a base
-                setattr(ca.SX, name, _fast_method(name, op, swap))
-        _fast.depth += 1
-    try:
-        yield
-    finally:
-        with _fast.lock:
-            _fast.depth -= 1
-            if _fast.depth == 0:
-                for name, method in _fast.saved.items():
-                    if method is None:
-                        delattr(ca.SX, name)
-                    else:
-                        setattr(ca.SX, name, method)
-                _fast.saved = {}
+#: ``casadi.SX.sym`` without its Python wrapper (one frame less per symbol).
+_sym = getattr(getattr(ca, "_casadi", None), "GenSX_sym", None) or ca.SX.sym
 
 
 # --------------------------------------------------------------------------------------
@@ -155,20 +83,21 @@ def elaborate(template: Component, path: str, parent: Component | None, recorder
     ``outer_mods`` on top of them, and creates its members (symbols registered in
     ``recorder``) and, recursively, its sub-components and connectors.
     """
-    inst = object.__new__(type(template))
-    inst.__dict__["_modifications"] = {}
-    inst._elaborated = True
-    inst._path = path
-    inst._parent = parent
-    inst._order = template._order
-    inst._source = template._source
-    inst._children = []
-    inst._conn_members = {}
-    inst._own_vars = []
+    cls = type(template)
+    inst = object.__new__(cls)
+    inst.__dict__.update({"_modifications": {}, "_elaborated": True, "_path": path,
+                          "_parent": parent, "_order": template._order,
+                          "_source": template._source, "_children": [],
+                          "_conn_members": {}, "_own_vars": []})
+    recorder.instances.append(inst)
+    if cls._partial:  # reported once the whole tree exists (_check_no_partial)
+        recorder.partial_instances.append(inst)
     # dict modifications are expanded to dotted paths first, so that an outer
     # modification of ``a.b.k`` wins over an inner ``a=Mid(b={"k": ...})``
-    mods = _expand_mods(template._modifications)
-    mods.update(_expand_mods(outer_mods))  # modifications from outside win
+    inner = template._modifications
+    mods = _expand_mods(inner) if inner else {}
+    if outer_mods:
+        mods.update(_expand_mods(outer_mods))  # modifications from outside win
     _elaborate_members(inst, recorder, mods)
     return inst
 
@@ -190,11 +119,16 @@ def _split_mods(inst: Component, mods: dict[str, Any]) -> tuple[dict[str, Any], 
     return local, nested
 
 
-def _member_plan(decls: dict[str, Any]) -> list[tuple[str, Any, int]]:
+def _member_plan(decls: dict[str, Any]) -> list[tuple[str, Any, int, Any]]:
     """The members of ``decls`` in creation order, each with its kind: 0 parameter, 1
     constant, 2 variable, 3 component or array (structural parameters and other entries are
     left out; they are set before ``setup()``). Parameters and constants come first, then
-    variables, then the rest, each in declaration order."""
+    variables, then the rest, each in declaration order.
+
+    Kinds 4 (a scalar continuous variable, not an ``Input``), 5 (a scalar parameter) and 6
+    (a component, not an array) may take the fast paths of :func:`_elaborate_members` when
+    unmodified; the fourth entry of a kind 4 or 5 is its registry record less what differs
+    per instance (copied for each)."""
     ordered = sorted(decls.items(), key=lambda kv: kv[1]._order)
     phase = {Parameter: 0, Constant: 0, Variable: 1}
     ordered.sort(key=lambda kv: next((p for t, p in phase.items() if isinstance(kv[1], t)), 2))
@@ -205,12 +139,37 @@ def _member_plan(decls: dict[str, Any]) -> list[tuple[str, Any, int]]:
         kind = (0 if isinstance(d, Parameter) else 1 if isinstance(d, Constant) else
                 2 if isinstance(d, Variable) else
                 3 if isinstance(d, (Component, ArrayDecl)) else -1)
+        record = None
+        if kind == 2 and d.shape == () and d.kind != "discrete" and not isinstance(d, Input):
+            kind = 4
+            record = {"role": "variable", "kind": d.kind, "component": "", "decl": d,
+                      "name": "", "start": None, "source": d._source, "member": name,
+                      "connector": None}
+        elif kind == 0 and d.shape == ():
+            kind = 5
+            record = {"role": "parameter", "component": "", "decl": d, "value": 0.0,
+                      "name": "", "source": d._source}
+        elif kind == 3 and isinstance(d, Component):
+            kind = 6
         if kind >= 0:
-            plan.append((name, d, kind))
+            plan.append((name, d, kind, record))
     return plan
 
 
-def _class_plan(cls: type) -> tuple[list[tuple[str, Any]], list[tuple[str, Any, int]]]:
+def _plain_value(d: Variable | Parameter, kind: int) -> bool:
+    """Whether the value of an unmodified member of kind 4 or 5 lets it take the fast
+    path: no start or a float one for a variable (nothing to convert), a finite float or
+    int within the bounds for a parameter (what :func:`_check_param_value` accepts
+    as is). Read at each elaboration: a declaration's start or default may be changed."""
+    if kind == 4:
+        v = d.start
+        return v is None or type(v) is float
+    v = d.default
+    return (type(v) in (float, int) and math.isfinite(v)
+            and (d.min is None or v >= d.min) and (d.max is None or v <= d.max))
+
+
+def _class_plan(cls: type) -> tuple[list[tuple[str, Any]], list[tuple[str, Any, int, Any]]]:
     """The structural parameters and the :func:`_member_plan` of ``cls``'s class-level
     declarations, worked out once per class (kept on the class: elaborating a model with
     thousands of instances of one class sorts its declarations once, not per instance)."""
@@ -224,17 +183,26 @@ def _class_plan(cls: type) -> tuple[list[tuple[str, Any]], list[tuple[str, Any, 
     return structural, plan
 
 
+#: Per connector class: its member plan and the :func:`~acausal.lang.operators.connect_signature`
+#: of an instance whose members are the plan's declarations unmodified.
+_CONNECT_SIGNATURES: dict[type, tuple[list, tuple]] = {}
+
+
 def _elaborate_members(inst: Component, rec: Recorder, mods: dict[str, Any]) -> None:
     """Create the members of ``inst`` in declaration order: replaced plain attributes and
     structural parameters first, then ``setup()``, parameters and constants, variables, and
     sub-components; a modification that names nothing is an error."""
     cls = type(inst)
-    local, nested = _split_mods(inst, mods) if mods else ({}, {})
+    local, nested = _split_mods(inst, mods) if mods else (_NO_MODS, _NO_MODS)
     decls = cls._declarations
-    structural, plan = _class_plan(cls)
+    cached = cls.__dict__.get("_elaboration_plan")
+    if cached is not None and cached[0] is decls:
+        structural, plan = cached[1], cached[2]
+    else:
+        structural, plan = _class_plan(cls)
     used: set[str] = set()
     # plain (non-declaration) class attributes may be replaced, e.g. a medium object
-    for key in list(local):
+    for key in list(local) if local else ():
         if key in decls:
             continue
         attr = inspect.getattr_static(cls, key, _MISSING)
@@ -261,8 +229,38 @@ def _elaborate_members(inst: Component, rec: Recorder, mods: dict[str, Any]) -> 
         decls.update(extra)
         plan = _member_plan(decls)
     units: list[tuple[str, Any]] = []  # (unit, shape) of each member: see below
-    for name, d, kind in plan:
-        if kind == 0:
+    path = inst._path
+    is_conn = isinstance(inst, Connector)
+    by_name = rec.by_name
+    inst_dict = inst.__dict__
+    plain = not extra  # every variable of the class plan takes the fast path
+    for name, d, kind, record in plan:
+        if ((kind == 4 or kind == 5) and name not in local and name not in nested
+                and ((d.start is None or type(d.start) is float) if kind == 4
+                     else _plain_value(d, kind))):
+            # the common case inlined: an unmodified scalar variable or parameter (what
+            # _make_variable / _make_parameter do for it, without their checks)
+            full = f"{path}.{name}" if path else name
+            if full in by_name:
+                raise ModelDefinitionError(f"duplicate name {full!r}")
+            s = _sym(full)
+            info = record.copy()  # the keys in the order of the general path's record
+            info["component"] = path
+            info["name"] = full
+            if kind == 4:
+                info["start"] = d.start
+                if is_conn:
+                    info["connector"] = inst
+                    inst._conn_members[name] = {"decl": d, "symbols": [s]}
+                else:
+                    inst._own_vars.append(full)
+            else:
+                info["value"] = float(d.default)
+            info["symbol"] = s
+            by_name[full] = info
+            inst_dict[name] = s
+            units.append((d.unit, ()))
+        elif kind == 0 or kind == 5:
             _make_parameter(inst, rec, name, d, local, used)
             units.append((d.unit, d.shape))
         elif kind == 1:
@@ -271,14 +269,27 @@ def _elaborate_members(inst: Component, rec: Recorder, mods: dict[str, Any]) -> 
                                      "modified", path=inst._qual(name))
             inst.__dict__[name] = _make_constant(inst, rec, name, d)
             units.append((getattr(d, "unit", ""), ()))
-        elif kind == 2:
+        elif kind == 2 or kind == 4:
+            plain = False
             d = _make_variable(inst, rec, name, d, local, used, nested)
             units.append((d.unit, d.shape))
+        elif (kind == 6 and name not in local and name not in nested
+              and not d._elaborated):
+            # an unmodified sub-component or connector (what _make_child does for it)
+            child = elaborate(d, f"{path}.{name}" if path else name, inst, rec, {})
+            inst_dict[name] = child
+            inst._children.append(child)
         else:
             _make_child(inst, rec, name, d, local, nested, used)
     # the units of the instance's own members, in order: with its class and its children's,
     # the unit check's signature of the instance (components alike in it are checked once)
     inst._unit_members = tuple(units)
+    if plain and is_conn:
+        # the members are the class's declarations: the connect() signature is the class's
+        hit = _CONNECT_SIGNATURES.get(cls)
+        if hit is None or hit[0] is not plan:
+            hit = _CONNECT_SIGNATURES[cls] = (plan, connect_signature(inst))
+        inst_dict["_connect_signature"] = hit[1]
     if not local and not nested:
         return
     unknown = [k for k in local if k not in used]
@@ -450,6 +461,14 @@ def _make_child(inst: Component, rec: Recorder, name: str, d: Any, local: dict, 
                                  f"got {size!r}", path=full)
         # "ports.p" modifies every element, "ports[1].p" one of them
         elems = []
+        if not child_mods and not nested and not local:  # no modification of any element
+            tmpl, children = d.template, inst._children
+            for i in range(int(size)):
+                e = elaborate(tmpl, f"{full}[{i}]", inst, rec, _NO_MODS)
+                elems.append(e)
+                children.append(e)
+            inst.__dict__[name] = ComponentArray(full, elems)
+            return
         for i in range(int(size)):
             emods = dict(child_mods)
             key = f"{name}[{i}]"
@@ -600,21 +619,35 @@ def instantiate(model: Component | type, overrides: Mapping[str, Any] | None = N
     rec = Recorder()
     with fast_sx_operators(), recording(rec):
         top = elaborate(template, "", None, rec, dict(overrides or {}))
-    _check_no_partial(top)
+    _check_no_partial(rec.partial_instances)
+    top.__dict__["_instances"] = rec.instances  # the tree in walk() order
     return top, rec
 
 
-def _check_no_partial(inst: Component) -> None:
-    """Raise :class:`PartialModelError` if a model instance in the tree is partial."""
-    for c in walk(inst):
-        if isinstance(c, Model) and type(c)._partial:
+def _check_no_partial(found: list[Component]) -> None:
+    """Raise :class:`PartialModelError` for the first model instance of the tree (in the
+    order of :func:`walk`, which is the order :func:`elaborate` creates them in) whose class
+    is partial; ``found`` lists the instances of partial classes, as created."""
+    for c in found:
+        if isinstance(c, Model):
             raise PartialModelError(
                 f"component {c._path} is an instance of the partial model "
                 f"{type(c).__name__}; use a complete model that extends it")
 
 
 def walk(inst: Component) -> Iterator[Component]:
-    """Every instance of the tree rooted at ``inst``, depth first in declaration order."""
+    """Every instance of the tree rooted at ``inst``, depth first in declaration order.
+
+    For the top of a tree :func:`instantiate` made, the list of its instances in the order
+    :func:`elaborate` created them, which is this order (each instance is created before
+    its members' instances, those in declaration order)."""
+    order = inst.__dict__.get("_instances")
+    if order is not None:
+        return iter(order)
+    return _walk(inst)
+
+
+def _walk(inst: Component) -> Iterator[Component]:
     stack = [inst]
     while stack:
         c = stack.pop()
@@ -652,22 +685,36 @@ def elaborate_model(model: Component | type, overrides: Mapping[str, Any] | None
     with fast_sx_operators():
         top, rec = instantiate(model, overrides)
         out = Elaboration(top, rec)
-        for c in walk(top):
-            if not isinstance(c, Model):
-                continue
-            items = collect_items(c, "equations", rec)
-            # Modelica's count: a discrete equation is one equation, a when clause one per
-            # variable it assigns
-            out.per_component[c._path] = (len(items.equations) + len(items.discrete_equations)
-                                          + sum(len(w.assigned()) for w in items.whens))
-            out.equations.extend(items.equations)
-            out.discrete_equations.extend(items.discrete_equations)
-            out.whens.extend(items.whens)
-            out.asserts.extend(items.asserts)
-            out.initial_equations.extend(collect_equations(c, "initial_equations", rec))
+        with recording(rec):
+            _collect_tree(out, top, rec)
         _check_pre_outside_when(out, rec)
         _check_single_assignment(out)
     return out
+
+
+def _collect_tree(out: Elaboration, top: Model, rec: Recorder) -> None:
+    """Collect into ``out`` the equations and initial equations of every model instance of
+    the tree rooted at ``top``, in the order of :func:`walk` (``rec`` active)."""
+    no_initial = Model.initial_equations
+    per_component = out.per_component
+    for c in walk(top):
+        if not isinstance(c, Model):
+            continue
+        items = collect_active(c, "equations", rec)
+        equations = items.equations
+        out.equations.extend(equations)
+        if items.discrete_equations or items.whens or items.asserts:
+            out.discrete_equations.extend(items.discrete_equations)
+            out.whens.extend(items.whens)
+            out.asserts.extend(items.asserts)
+            # Modelica's count: a discrete equation is one equation, a when clause one per
+            # variable it assigns
+            per_component[c._path] = (len(equations) + len(items.discrete_equations)
+                                      + sum(len(w.assigned()) for w in items.whens))
+        else:
+            per_component[c._path] = len(equations)
+        if type(c).initial_equations is not no_initial:  # the default has none
+            out.initial_equations.extend(collect_active(c, "initial_equations", rec).equations)
 
 
 def _check_single_assignment(el: Elaboration) -> None:

@@ -18,7 +18,8 @@ import casadi as ca
 
 from acausal.compiler.frontend.collect import RawEquation
 from acausal.compiler.frontend.connections import connection_equations
-from acausal.compiler.frontend.elaborate import elaborate_model, fast_sx_operators, walk
+from acausal.compiler.frontend.elaborate import elaborate_model, walk
+from acausal.compiler.frontend.fast_sx import fast_sx_operators
 from acausal.compiler.frontend.flat import (
     FlatEquation,
     FlatFlag,
@@ -61,7 +62,9 @@ def flatten(model: Component | type, overrides: Mapping[str, Any] | None = None,
     with fast_sx_operators():  # the equations are built here: elaboration and connections
         el = elaborate_model(model, overrides)
         conn = connection_equations(el.top, el.recorder)
-    raw = [_flat_equation(e, "equation") for e in el.equations]
+    fe = FlatEquation  # the continuous equations inline: one call each, not two
+    raw = [fe(e.lhs, e.rhs, e.component, e.source, e.cls, "equation", e.name)
+           for e in el.equations]
     raw_init = [_flat_equation(e, "initial") for e in el.initial_equations]
     top, rec = el.top, el.recorder
 
@@ -87,7 +90,19 @@ def flatten(model: Component | type, overrides: Mapping[str, Any] | None = None,
                and not b["exempt"]]
         if bad:
             raise _balance_error(bad, flat)
+    _release(rec)
     return flat
+
+
+def _release(rec: Recorder) -> None:
+    """Empty the elaborated instances (made by :func:`elaborate_model`, never the user's
+    objects; nothing in the flat system refers to them) so that reference counting frees
+    them now: each points to its parent, which points back, and left to the cyclic garbage
+    collector the 40,000 instances of a 10,000-stage ladder (640,000 objects with their
+    dicts and lists) cost a collection of 0.5-0.85 s."""
+    for inst in rec.instances:
+        inst.__dict__.clear()
+    rec.instances.clear()
 
 
 def _flat_equation(e: RawEquation, kind: str) -> FlatEquation:
@@ -99,6 +114,8 @@ def _flat_equation(e: RawEquation, kind: str) -> FlatEquation:
 def _discrete_variables(rec: Recorder) -> list[FlatVariable]:
     """The discrete variables of ``rec`` (kind "discrete"), in registration order; their
     start (0.0 if not given) is their value before the first event."""
+    if not rec.discrete:
+        return []
     out = []
     for name in rec.discrete:
         info = rec.by_name[name]
@@ -130,29 +147,33 @@ def _collect_symbols(rec: Recorder, top_inputs: set[str]
     parameters: list[FlatParameter] = []
     inputs: list[FlatVariable] = []
     bound: dict[str, ca.SX] = {}
+    fvar, sx = FlatVariable, ca.SX
+    add_variable = variables.append
     for name, info in rec.by_name.items():
         role = info["role"]
-        if role == "parameter":
+        if role == "variable":  # the most common first
+            d = info["decl"]
+            start = info["start"]
+            fv = fvar(  # positional: the dataclass's field order
+                name, info["symbol"], d.kind, info["component"], info.get("source", ""),
+                start if start is None or type(start) is float
+                or not isinstance(start, sx) else None,
+                bool(d.fixed), d.nominal, d.unit, d.min, d.max, d.state_priority, None,
+                start is not None)
+            if top_inputs and name in top_inputs:
+                inputs.append(fv)
+            else:
+                add_variable(fv)
+        elif role == "parameter":
             d = info["decl"]
             parameters.append(FlatParameter(name, info["symbol"], info["value"],
                                             info["component"], d.unit, d.min, d.max,
                                             info.get("source", "")))
         elif role == "bound_parameter":
             bound[name] = info["binding"]
-        elif role in ("variable", "derivative", "instream"):
+        elif role in ("derivative", "instream"):
             d = info.get("decl")
-            if role == "variable":
-                start = info["start"]
-                fv = FlatVariable(  # positional: the dataclass's field order
-                    name, info["symbol"], d.kind, info["component"], info.get("source", ""),
-                    start if start is None or type(start) is float
-                    or not isinstance(start, ca.SX) else None,
-                    bool(d.fixed), d.nominal, d.unit, d.min, d.max, d.state_priority, None,
-                    start is not None)
-                if top_inputs and name in top_inputs:
-                    inputs.append(fv)
-                    continue
-            elif role == "derivative":
+            if role == "derivative":
                 fv = FlatVariable(name, info["symbol"], "derivative", info["component"],
                                   info.get("source", ""), derivative_of=info["of"],
                                   unit=(d.unit + "/s") if d is not None and d.unit else "")
@@ -175,12 +196,23 @@ def local_balance(top: Model, per_comp_eqs: dict[str, int],
     its sub-components' connectors (which it must determine through connections).
     """
     out = []
-    counts: dict[int, tuple[int, int]] = {}  # per connector (each is met twice)
+    counts: dict[int, tuple[int, int, bool]] = {}  # per connector (each is met twice)
+    classes: dict[type, tuple[str, str]] = {}  # name and source line per class
+    # per connect() signature object: elaboration gives the connectors whose members are
+    # their class's declarations one object per class (see connect_signature), so equal
+    # counts; any other connector has an object of its own
+    by_signature: dict[int, tuple[int, int, bool]] = {}
 
-    def conn_counts(ch: Connector) -> tuple[int, int]:
-        hit = counts.get(id(ch))
+    def conn_counts(ch: Connector) -> tuple[int, int, bool]:
+        d = ch.__dict__
+        sig = (None if ch._children or "_overdetermined" in d
+               else d.get("_connect_signature"))
+        hit = by_signature.get(id(sig)) if sig is not None else None
         if hit is None:
-            hit = counts[id(ch)] = _connector_counts(ch)
+            hit = (*_connector_counts(ch), bool(getattr(ch, "_overdetermined", False)))
+            if sig is not None:
+                by_signature[id(sig)] = hit
+        counts[id(ch)] = hit
         return hit
 
     for c in walk(top):
@@ -191,26 +223,35 @@ def local_balance(top: Model, per_comp_eqs: dict[str, int],
         exempt = False
         for ch in c._children:
             if isinstance(ch, Connector):
-                n_all, n_fi = conn_counts(ch)
+                n_all, n_fi, over = counts.get(id(ch)) or conn_counts(ch)
                 own_conn += n_all
                 own_fi += n_fi
-                exempt |= bool(getattr(ch, "_overdetermined", False))
+                exempt |= over
             else:
                 for g in ch._children:
                     if isinstance(g, Connector):
-                        sub_fi += conn_counts(g)[1]
-                        exempt |= bool(getattr(g, "_overdetermined", False))
+                        _, n_fi, over = counts.get(id(g)) or conn_counts(g)
+                        sub_fi += n_fi
+                        exempt |= over
                 # a sub-component's own Input variables are determined at this level
-                sub_fi += _n_inputs(ch)
+                n_in = ch.__dict__.get("_n_input_vars")
+                sub_fi += n_in if n_in is not None else _n_inputs(ch)
         # own Input variables declared directly in the model are given from outside
         n_inputs_own = _n_inputs(c)
-        n_eq = per_comp_eqs.get(c._path, 0) + per_level_count.get(c._path, 0)
+        path = c._path
+        own_eqs = per_comp_eqs.get(path, 0)
+        conn_eqs = per_level_count.get(path, 0)
+        n_eq = own_eqs + conn_eqs
         n_unknown = own_vars - n_inputs_own + own_conn - own_fi + sub_fi
-        out.append({"component": c._path, "cls": type(c).__name__,
-                    "source": type(c)._class_source, "n_equations": n_eq,
+        cls = type(c)
+        named = classes.get(cls)
+        if named is None:
+            named = classes[cls] = (cls.__name__, cls._class_source)
+        out.append({"component": path, "cls": named[0],
+                    "source": named[1], "n_equations": n_eq,
                     "n_unknowns": n_unknown, "balanced": n_eq == n_unknown, "exempt": exempt,
-                    "own_equations": per_comp_eqs.get(c._path, 0),
-                    "connection_equations": per_level_count.get(c._path, 0),
+                    "own_equations": own_eqs,
+                    "connection_equations": conn_eqs,
                     "own_variables": own_vars})
     return out
 

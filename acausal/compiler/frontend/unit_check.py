@@ -132,19 +132,22 @@ def tree_units(top: Component) -> TreeUnits:
     members: dict[tuple, int] = {}
     shared: dict[tuple, list[str]] = {}
     units: set[str] = set()
-    order = [top]
-    i = 0
-    while i < len(order):  # breadth first: every parent before its children
-        order.extend(order[i]._children)
-        i += 1
+    order = top.__dict__.get("_instances")  # the tree depth first, kept by elaboration
+    if order is None:
+        order = [top]
+        i = 0
+        while i < len(order):  # breadth first: every parent before its children
+            order.extend(order[i]._children)
+            i += 1
     sig_of: dict[int, int] = {}
-    for c in reversed(order):
+    for c in reversed(order):  # children before their parent
         own = c.__dict__.get("_unit_members", ())
         m = members.get(own)
         if m is None:
             m = members[own] = len(members)
             units.update(u for u, _ in own if u)
-        key = (type(c), m, tuple([sig_of[id(ch)] for ch in c._children]))
+        children = c._children
+        key = (type(c), m, tuple([sig_of[id(ch)] for ch in children]) if children else ())
         s = keys.get(key)
         if s is None:
             s = keys[key] = len(keys)
@@ -229,6 +232,8 @@ class _Checker:
                  tree: TreeUnits | None = None) -> None:
         self.flat = flat
         self.problems: list[str] = []
+        #: the member suffixes of each connector, from the tree (None without one)
+        self._alike: dict[str, list[str]] | None = None
         self._parsed: dict[str, Any] = {}
         self._memo: dict[int, Any] = {}  # unit value of each walked node, by element hash
         if tree is not None and self._all_parse(tree.units):
@@ -295,9 +300,9 @@ class _Checker:
 
         self.by_name = _Lazy(unit_value, {"time": (_TIME, 1.0)})
         self.unit_of = _Lazy(unit_string, {})
-        in_sets = {c for members in flat.connection_sets for c in members}
-        self.members_of = {c: sfx for c, sfx in tree.suffixes.items() if c in in_sets}
+        self.members_of = tree.suffixes  # looked up for the connectors of the sets only
         self.signature = tree.signature
+        self._alike = tree.suffixes
         self.by_hash = {x.symbol.element_hash(): _LIT for x in list(flat.flags) +
                         list(flat.conditions)}
 
@@ -391,7 +396,15 @@ class _Checker:
         (the sets list connectors; their variables are found by name)."""
         sets = self.flat.connection_sets
         members_of, unit_of = self.members_of, self.unit_of
+        alike = self._alike
         for members in sets:
+            if alike is not None:
+                # connectors sharing one suffix list (tree_units shares it between those of
+                # one class with the same member units in the same order, no declare())
+                # have one unit string per member: nothing to compare
+                first = alike.get(members[0])
+                if first is not None and all(alike.get(c) is first for c in members):
+                    continue
             for suffix in members_of.get(members[0], ()):
                 names = [c + suffix for c in members]
                 if len({unit_of.get(n, "") for n in names} - {""}) < 2:

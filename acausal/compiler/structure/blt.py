@@ -5,19 +5,24 @@ equation j" is a dependency j -> i.  The strongly connected components of that g
 algebraic loops (blocks); a topological order of the components is an evaluation order in
 which each block only needs unknowns of earlier blocks or of itself.
 
-The graph work is done on plain lists with an iterative Tarjan SCC and a heap-based Kahn
-sort: this gives exactly the blocks and order of ``nx.condensation`` +
-``nx.lexicographical_topological_sort`` (the tests cross-check against networkx) but about
-five times faster, which matters at 10^5 equations.
+The graph work is done on index arrays (numpy) with scipy's strongly connected components
+for :func:`blt` (plain lists and an iterative Tarjan SCC for :func:`strong_components`) and
+a heap-based Kahn sort: this gives exactly the blocks and order of ``nx.condensation`` +
+``nx.lexicographical_topological_sort`` (the tests cross-check against networkx) but many
+times faster, which matters at 10^5 equations.
 """
 
 from __future__ import annotations
 
 import heapq
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import networkx as nx
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
 from acausal.compiler.gc_pause import gc_paused
 from acausal.compiler.structure.bipartite import UNMATCHED
@@ -203,22 +208,25 @@ def blt(
     n = len(eq_list)
     if n == 0:
         return []
-    deps = _dependencies(incidence, eq_match, eq_list, unknown)
-    comp, n_comp = _tarjan(deps)
-    members: list[list[int]] = [[] for _ in range(n_comp)]
-    for i in range(n):  # ascending, so each member list is sorted
-        members[comp[i]].append(i)
+    user, used = _dependency_arrays(incidence, eq_match, eq_list, unknown)
+    # the components, numbered in any order: the order of the result depends only on the
+    # condensation and on the smallest equation of each block (the heap key below)
+    n_comp, comp = connected_components(
+        csr_matrix((np.ones(len(user), dtype=np.int32), (user, used)), shape=(n, n)),
+        directed=True, connection="strong")
+    by_comp = np.argsort(comp, kind="stable")  # ascending within a component
+    starts = np.searchsorted(comp[by_comp], np.arange(n_comp + 1)).tolist()
+    order = by_comp.tolist()
+    members = [order[starts[k]:starts[k + 1]] for k in range(n_comp)]
     # Kahn's algorithm on the condensation, heap keyed by the smallest equation of a block
     # (the same order as nx.lexicographical_topological_sort on nx.condensation).
-    succ: list[list[int]] = [[] for _ in range(n_comp)]
-    indeg = [0] * n_comp
-    for i in range(n):
-        ci = comp[i]
-        for j in deps[i]:
-            cj = comp[j]
-            if cj != ci:
-                succ[cj].append(ci)  # duplicates are fine: indeg counts them too
-                indeg[ci] += 1
+    ci, cj = comp[user], comp[used]
+    cross = ci != cj
+    ci, cj = ci[cross], cj[cross]   # block ci uses block cj (repeats counted in indeg too)
+    indeg = np.bincount(ci, minlength=n_comp).tolist()
+    by_src = np.argsort(cj, kind="stable")
+    succ = ci[by_src].tolist()
+    sptr = np.searchsorted(cj[by_src], np.arange(n_comp + 1)).tolist()
     heap = [(members[k][0], k) for k in range(n_comp) if indeg[k] == 0]
     heapq.heapify(heap)
     out: list[Block] = []
@@ -226,8 +234,36 @@ def blt(
         _, k = heapq.heappop(heap)
         blk = [eq_list[i] for i in members[k]]
         out.append(Block(eqs=blk, vars=[eq_match[e] for e in blk]))
-        for k2 in succ[k]:
+        for k2 in succ[sptr[k]:sptr[k + 1]]:
             indeg[k2] -= 1
             if indeg[k2] == 0:
                 heapq.heappush(heap, (members[k2][0], k2))
     return out
+
+
+def _dependency_arrays(
+    incidence: Sequence[Sequence[int]],
+    eq_match: Sequence[int],
+    eq_list: list[int],
+    unknown: Sequence[bool],
+) -> tuple[np.ndarray, np.ndarray]:
+    """The dependencies of :func:`_dependencies` as two index arrays (local equation
+    indices): equation ``eq_list[user[k]]`` uses the unknown of ``eq_list[used[k]]``. Built
+    with numpy from the flattened incidence rows instead of a lookup per entry."""
+    n = len(eq_list)
+    rows = (incidence if n == len(incidence) else list(map(incidence.__getitem__, eq_list)))
+    own = np.fromiter(map(eq_match.__getitem__, eq_list), dtype=np.int64, count=n)
+    if (own == UNMATCHED).any():
+        e = eq_list[int(np.flatnonzero(own == UNMATCHED)[0])]
+        raise ValueError(f"equation {e} is not matched; BLT needs a matched system")
+    lens = np.fromiter(map(len, rows), dtype=np.int64, count=n)
+    var = np.fromiter(itertools.chain.from_iterable(rows), dtype=np.int64,
+                      count=int(lens.sum()))
+    user = np.repeat(np.arange(n), lens)
+    n_vars = max(len(unknown), int(var.max()) + 1 if var.size else 0, int(own.max()) + 1)
+    solver = np.full(n_vars, -1, dtype=np.int64)
+    solver[own] = np.arange(n)
+    is_unknown = np.zeros(n_vars, dtype=bool)
+    is_unknown[:len(unknown)] = np.asarray(unknown, dtype=bool)
+    keep = (var != own[user]) & is_unknown[var] & (solver[var] >= 0)
+    return user[keep], solver[var[keep]]

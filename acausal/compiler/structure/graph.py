@@ -137,7 +137,7 @@ class SymbolicGraph:
                                                np.array(cand, dtype=np.int64),
                                                self.variable_coefficients, self.param_zero,
                                                _start_values([self.variables[v]
-                                                              for v in cand]))
+                                                              for v in cand]), U)
         for (le, v), c in coefs.items():
             self.coef[(new_index, v)] = c
             self.kinds[(new_index, v)] = kinds[(le, v)]
@@ -246,13 +246,14 @@ class SymbolicGraph:
 
 def _edges(info: LinearInfo, residuals: list[ca.SX], symbols: list[ca.SX],
            var_of_col: np.ndarray, variable_coefficients: bool, param_zero=None,
-           start: np.ndarray | None = None):
+           start: np.ndarray | None = None, unknowns: ca.SX | None = None):
     """Incidence, solvable variables, coefficients and solvability kinds of every equation.
 
     The rule is :mod:`.solve`'s, applied to the whole coefficient vector at once; only the
     nonlinear occurrences are examined one by one (for a unique inverse). ``start`` holds
     the start values of the unknowns of the analysis (aligned with ``var_of_col``), at
-    which a variable coefficient must not vanish.
+    which a variable coefficient must not vanish; ``unknowns`` their symbols as one column,
+    when the caller has it.
     """
     p = info.indptr
     n_eq = len(p) - 1
@@ -282,7 +283,7 @@ def _edges(info: LinearInfo, residuals: list[ca.SX], symbols: list[ca.SX],
         col = take(info.coef_vec, pending)
         if param_zero is not None:
             cols = var_of_col.tolist()
-            U = ca.vertcat(*[symbols[v] for v in cols])
+            U = unknowns if unknowns is not None else ca.vertcat(*[symbols[v] for v in cols])
             x0 = np.zeros(len(cols)) if start is None else np.asarray(start, float)
             kinds[pending[param_zero.vanishing(col, U, x0)]] = None
         else:
@@ -291,10 +292,10 @@ def _edges(info: LinearInfo, residuals: list[ca.SX], symbols: list[ca.SX],
     gl = gvar.tolist()
     pl = p.tolist()
     inc = [gl[pl[e]:pl[e + 1]] for e in range(n_eq)]
-    solv = [[] for _ in range(n_eq)]
     sk = np.flatnonzero(ok)
-    for e, v in zip(row[sk].tolist(), gvar[sk].tolist()):
-        solv[e].append(v)
+    sv = gvar[sk].tolist()                  # the solvable edges, by row (sk is ascending)
+    sp = np.concatenate(([0], np.cumsum(np.bincount(row[sk], minlength=n_eq)))).tolist()
+    solv = [sv[sp[e]:sp[e + 1]] for e in range(n_eq)]
     keys = list(zip(row[sk].tolist(), gvar[sk].tolist()))
     kind_of = dict(zip(keys, kinds[sk].tolist()))
     coefs = dict(zip(keys, ca.vertsplit(take(info.coef_vec, sk)) if len(sk) else []))
@@ -422,12 +423,14 @@ def build_graph(reduced: AliasResult, t: ca.SX, *, variable_coefficients: bool =
             var_to_diff[index[v.derivative_of]] = i
     residuals = [e.residual for e in reduced.equations]
     origins = [e.origin for e in reduced.equations]
-    U = ca.vertcat(*symbols) if symbols else ca.SX(0, 1)
+    # the columns and the incidence alias elimination had (a vertcat of every symbol and a
+    # sparsity sweep of the whole system each cost as much as the rest of this)
+    U = reduced.unknown_vector()
     R = reduced.residual_vector()
-    info = analyse(R, U, t)
+    info = analyse(R, U, t, pattern=reduced.incidence())
     inc, solv, coefs, kinds, deps = _edges(info, residuals, symbols,
                                            np.arange(len(symbols)), variable_coefficients,
-                                           param_zero, _start_values(variables))
+                                           param_zero, _start_values(variables), U)
     eq_names = EquationNames(origins)
     struct = Structure(len(variables), inc, solv, var_to_diff, [UNMATCHED] * len(residuals),
                        names, eq_names)

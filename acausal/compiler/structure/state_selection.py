@@ -152,23 +152,25 @@ RCOND = 1e-10
 
 def _chain_priority(struct: Structure, priority: Sequence[float] | None,
                     roots: list[int]) -> list[float]:
-    """Extend priorities along derivative chains (a negative value wins, else the maximum)."""
+    """Extend priorities along derivative chains (a negative value wins, else the maximum).
+
+    The chain of a variable is the set of variables with its root; only the first
+    ``len(priority)`` variables carry a priority, and a chain without any gets 0. The
+    minimum and maximum of each chain are two numpy reductions by root."""
     n = struct.n_vars
     if priority is None:
         return [0.0] * n
-    lo: dict[int, float] = {}
-    hi: dict[int, float] = {}
-    for v, p in enumerate(priority[:n]):
-        r = roots[v]
-        p = float(p)
-        lo[r] = min(lo.get(r, p), p)
-        hi[r] = max(hi.get(r, p), p)
-    out = [0.0] * n
-    for v in range(n):
-        r = roots[v]
-        if r in lo:
-            out[v] = lo[r] if lo[r] < 0 else hi[r]
-    return out
+    root = np.asarray(roots[:n], dtype=np.int64)
+    m = min(len(priority), n)
+    given = np.asarray([float(p) for p in priority[:m]], dtype=float)
+    lo = np.full(n, np.inf)
+    hi = np.full(n, -np.inf)
+    np.minimum.at(lo, root[:m], given)
+    np.maximum.at(hi, root[:m], given)
+    has = np.zeros(n, dtype=bool)
+    has[root[:m]] = True
+    chain = np.where(lo < 0, lo, hi)
+    return np.where(has[root], chain[root], 0.0).tolist()
 
 
 @gc_paused

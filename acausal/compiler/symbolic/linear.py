@@ -131,27 +131,46 @@ def sparsity(residuals: ca.SX, unknowns: ca.SX) -> tuple[np.ndarray, np.ndarray]
     CasADi colours the whole pattern at once: one dense row (the flows meeting at a ground)
     makes forward sweeps, one dense column (its potential) reverse sweeps, as many as the
     system is large, and the cost grows with the square of the size (1.9 s at 240k rows and
-    unknowns, 15 s at 360k). From :data:`_SPLIT_ROWS` rows the dense rows are found first
-    (the unknowns folded into 64 groups: one cheap pattern); the other rows take forward
-    sweeps, the dense ones reverse sweeps. The pattern is the same."""
+    unknowns, 15 s at 360k). From :data:`_SPLIT_ROWS` rows the dense rows are found first;
+    the other rows take forward sweeps, the dense ones reverse sweeps. The pattern is the
+    same (a dependency sweep is exact on the expression graph, whatever the seeding).
+
+    All three questions are put to one SX function of the residuals, called from small MX
+    functions (:func:`_split_pattern`): building an SX function walks the whole graph, so
+    one instead of three (and no symbolic copy of the graph for the folded question) is
+    what keeps this at a few graph walks."""
     if residuals.numel() == 0 or unknowns.numel() == 0:
         return np.zeros(residuals.numel() + 1, dtype=np.int64), np.zeros(0, dtype=np.int64)
     if residuals.numel() < _SPLIT_ROWS:
         return _csr(ca.jacobian_sparsity(residuals, unknowns))
+    return _split_pattern(residuals, unknowns)
+
+
+def _split_pattern(residuals: ca.SX, unknowns: ca.SX) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`sparsity` of a large system, dense rows apart.
+
+    The unknowns folded into 64 groups (unknown ``i`` seeds bit ``i mod 64``) make one
+    forward sweep, which counts the groups each row meets: a row meeting at least 16 is
+    dense (counted exactly: a symbolic copy of the graph on the folded unknowns would
+    cancel ``u_a - u_b`` of one group). An MX call of the one SX function propagates the
+    dependency bits through its graph exactly as a sweep of the SX function itself would."""
     m, n = residuals.numel(), unknowns.numel()
     k = min(64, n)
-    z = ca.SX.sym("z", k)
-    fold = ca.DM(ca.Sparsity.triplet(n, k, list(range(n)), (np.arange(n) % k).tolist()), 1.0)
     f = ca.Function("residuals", [unknowns], [residuals], {"allow_free": True})
-    groups = np.diff(_csr(ca.jacobian_sparsity(f(ca.mtimes(fold, z)), z))[0])
+    z = ca.MX.sym("z", k)
+    fold = ca.DM(ca.Sparsity.triplet(n, k, list(range(n)), (np.arange(n) % k).tolist()), 1.0)
+    folded = ca.Function("folded", [z], [f(ca.mtimes(fold, z))])
+    groups = np.diff(_csr(folded.sparsity_jac(0, 0))[0])
     dense = groups >= min(16, k)
+    u = ca.MX.sym("u", n)
+    out = f(u)
     rows: list[np.ndarray] = []
     cols: list[np.ndarray] = []
     for idx, weight in ((np.flatnonzero(~dense), 0.0), (np.flatnonzero(dense), 1.0)):
         if not len(idx):
             continue
-        part = ca.Function("part", [unknowns], [take(residuals, idx)],
-                           {"allow_free": True, "ad_weight_sp": weight}).sparsity_jac(0, 0)
+        part = ca.Function("part", [u], [out[idx.tolist()]],
+                           {"ad_weight_sp": weight}).sparsity_jac(0, 0)
         r, c = part.get_triplet()
         rows.append(idx[np.asarray(r, dtype=np.int64)])
         cols.append(np.asarray(c, dtype=np.int64))
