@@ -64,6 +64,17 @@ def _constant(value: float | int) -> ca.SX | None:
     return c
 
 
+def _operand(other: Any, _sx: type = ca.SX) -> ca.SX | None:
+    """``other`` as an SX operand of the fast operators: itself, or the cached constant of
+    a number; None for anything else (and huge ints), which the original operator takes."""
+    t = type(other)
+    if t is _sx:
+        return other
+    if t is float or t is int:
+        return _constant(other)
+    return None
+
+
 def _fast_method(name: str, op: int, swap: bool) -> Any:
     """``SX.<name>`` that calls ``SX.binary(op, ...)`` for SX/float/int operands (a number
     as its cached constant); ``==`` of two SX also remembers its two sides for
@@ -73,36 +84,26 @@ def _fast_method(name: str, op: int, swap: bool) -> Any:
     # SWIG's own entry point when there is one (ca.SX.binary only forwards to it: one Python
     # frame less per operation)
     binary = getattr(getattr(ca, "_casadi", None), "SX_binary", None) or ca.SX.binary
-    SX = ca.SX  # noqa: N806 - the class
-    constant = _constant
+    operand = _operand
 
     if op == ca.OP_EQ:
         sides = EQ_SIDES
 
         def method(self: ca.SX, other: Any) -> Any:
-            t = type(other)
-            if t is not SX:
-                if t is not float and t is not int:
-                    return original(self, other)
-                c = constant(other)
-                if c is None:
-                    return original(self, other)
-                other = c
-            res = binary(op, self, other)
+            o = operand(other)
+            if o is None:
+                return original(self, other)
+            res = binary(op, self, o)
             if len(sides) > 200000:
                 sides.clear()
-            sides[id(res)] = (res, self, other)  # res kept: its id stays unique meanwhile
+            sides[id(res)] = (res, self, o)  # res kept: its id stays unique meanwhile
             return res
     else:
         def method(self: ca.SX, other: Any) -> Any:
-            t = type(other)
-            if t is not SX:
-                if t is not float and t is not int:
-                    return original(self, other)
-                c = constant(other)
-                if c is not None:
-                    other = c
-            return binary(op, other, self) if swap else binary(op, self, other)
+            o = operand(other)
+            if o is None:
+                return original(self, other)
+            return binary(op, o, self) if swap else binary(op, self, o)
 
     method.__name__ = name
     return method
