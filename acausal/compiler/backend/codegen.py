@@ -280,13 +280,12 @@ def _symbol_column(g: SymbolicGraph) -> ca.SX:
     its unknowns (``AliasResult.unknown_vector``, where it has one) for the variables that
     are still its variables, in its order (those added by index reduction after them
     concatenated), else a concatenation of all."""
-    red = getattr(g, "reduced", None)
-    vector = getattr(red, "unknown_vector", None)
-    if vector is not None:
+    red = getattr(g, "reduced", None)   # (None too for a stand-in graph of a test)
+    if red is not None:
         kept = red.variables
         n = len(kept)
         if 0 < n <= len(g.symbols) and all(a is v.symbol for a, v in zip(g.symbols, kept)):
-            col = vector()
+            col = red.unknown_vector()
             if col.shape == (n, 1):
                 return col if n == len(g.symbols) else ca.vertcat(col, _column(g.symbols[n:]))
     return _column(g.symbols)

@@ -68,14 +68,14 @@ class ConnectionResult:
 
 
 class _UnionFind:
+    """Union-find over connection elements: ``parent`` links and the order of first
+    appearance (the older root wins a union). :func:`_connection_equations` adds elements
+    and unites them inline, in its loop over every connection (a method call per element
+    is a measurable share of flattening at 10^5 connections); :meth:`find` compresses."""
+
     def __init__(self) -> None:
         self.parent: dict = {}
         self.order: dict = {}
-
-    def add(self, x) -> None:
-        if x not in self.parent:
-            self.parent[x] = x
-            self.order[x] = len(self.order)
 
     def find(self, x):
         root = x
@@ -84,14 +84,6 @@ class _UnionFind:
         while self.parent[x] != root:
             self.parent[x], x = root, self.parent[x]
         return root
-
-    def union(self, a, b) -> None:
-        ra, rb = self.find(a), self.find(b)
-        if ra == rb:
-            return
-        if self.order[ra] > self.order[rb]:
-            ra, rb = rb, ra
-        self.parent[rb] = ra
 
 
 def _all_connectors(top: Component) -> list[Connector]:

@@ -236,8 +236,7 @@ def _elaborate_members(inst: Component, rec: Recorder, mods: dict[str, Any]) -> 
     plain = not extra  # every variable of the class plan takes the fast path
     for name, d, kind, record in plan:
         if ((kind == 4 or kind == 5) and name not in local and name not in nested
-                and ((d.start is None or type(d.start) is float) if kind == 4
-                     else _plain_value(d, kind))):
+                and _plain_value(d, kind)):
             # the common case inlined: an unmodified scalar variable or parameter (what
             # _make_variable / _make_parameter do for it, without their checks)
             full = f"{path}.{name}" if path else name
