@@ -22,7 +22,8 @@ alternating between wall and CPU, and the minimum of each figure kept: the machi
 shared, and the minimum is the least disturbed run. The growth ratio is
 the total over that of the previous N (10 means linear for a tenfold N).
 
-pymoca (Modelica -> CasADi) is compiled at N = 100 and 300 in the same run when it is
+pymoca (Modelica -> CasADi) compiles the same ladder, written in Modelica with the same
+components and connections, at N = 100 and 300 in the same run when it is
 importable (it is not a dependency; ``pip install pymoca`` in the benchmark's environment);
 or in another interpreter given by ``--pymoca-python PATH`` (a subprocess, timed inside it:
 ``python3 -m venv /tmp/pymoca-venv && /tmp/pymoca-venv/bin/pip install pymoca casadi``);
@@ -139,21 +140,33 @@ def run(n: int, repeat: int) -> dict[str, float]:
     return best
 
 
-#: What a separate interpreter runs to time pymoca (``--pymoca-python``): the Modelica text
-#: on stdin, the wall seconds of parse + CasADi generation on stdout.
-_PYMOCA_SCRIPT = """
+#: pymoca's compile of the Modelica text of the ladder: parse + CasADi model, timed inside
+#: the interpreter that runs it (the parse bypasses pymoca's on-disk cache of parsed texts,
+#: which would otherwise serve the repeats and every later run of the same N), the minimum over ``repeat`` compiles as for acausal; the
+#: model must have the ladder's N states (the same system as acausal's). Run in this
+#: process, or by another interpreter (``--pymoca-python``) with the text on stdin and N and
+#: the repeat count as its arguments.
+_PYMOCA_CODE = """
 import sys, time
 from pymoca import parser
 from pymoca.backends.casadi import generator
-src = sys.stdin.read()
-t0 = time.perf_counter()
-generator.generate(parser.parse(src), "Ladder")
-print(time.perf_counter() - t0)
+
+
+def pymoca_compile(src, n, repeat):
+    best = float("inf")
+    for _ in range(max(1, repeat)):
+        t0 = time.perf_counter()
+        model = generator.generate(parser.parse(src, bypass_cache=True), "Ladder")
+        best = min(best, time.perf_counter() - t0)
+        if len(model.states) != n:
+            raise RuntimeError(f"pymoca's ladder has {len(model.states)} states, not {n}")
+    return best
 """
 
 
-def pymoca_time(n: int, python: str | None = None) -> float | None:
-    """Wall seconds of pymoca's Modelica -> CasADi model of the same ladder, or None when
+def pymoca_time(n: int, python: str | None = None, repeat: int = 1) -> float | None:
+    """Wall seconds of pymoca's Modelica -> CasADi model of the same ladder (the minimum over
+    ``repeat`` compiles), or None when
     pymoca is not available. With ``python`` (an interpreter with pymoca installed, e.g.
     ``/tmp/pymoca-venv/bin/python``) pymoca runs there in a subprocess, timed inside it, so
     that pymoca need not share acausal's environment; otherwise in this process when
@@ -161,34 +174,49 @@ def pymoca_time(n: int, python: str | None = None) -> float | None:
     src = _modelica_ladder(n)
     if python:
         import subprocess
+        script = (_PYMOCA_CODE + "\nprint(pymoca_compile(sys.stdin.read(), int(sys.argv[1]),"
+                  " int(sys.argv[2])))\n")
         try:
-            out = subprocess.run([python, "-c", _PYMOCA_SCRIPT], input=src, text=True,
+            out = subprocess.run([python, "-c", script, str(n), str(repeat)], input=src, text=True,
                                  capture_output=True, check=True, timeout=3600)
         except (OSError, subprocess.SubprocessError) as exc:
             print(f"pymoca through {python} failed: {exc}", flush=True)
             return None
         return float(out.stdout.split()[-1])
+    namespace: dict[str, Any] = {}
     try:
-        from pymoca import parser
-        from pymoca.backends.casadi import generator
+        exec(_PYMOCA_CODE, namespace)  # noqa: S102 - the benchmark's own text
     except ImportError:
         return None
-    t0 = time.perf_counter()
-    tree = parser.parse(src)
-    generator.generate(tree, "Ladder")
-    return time.perf_counter() - t0
+    return namespace["pymoca_compile"](src, n, repeat)
 
 
 def _modelica_ladder(n: int) -> str:
-    """Modelica text of the RC ladder written flat (node voltages and branch currents, two
-    equations per stage; pymoca gets no component library). Not exercised where pymoca is
-    not installed."""
-    lines = ["model Ladder", "  parameter Real R = 1, C = 1, V = 1;",
-             f"  Real v[{n}](each start = 0, each fixed = true);", f"  Real i[{n}];",
-             "equation", "  i[1] = (V - v[1]) / R;"]
-    lines += [f"  i[{k}] = (v[{k - 1}] - v[{k}]) / R;" for k in range(2, n + 1)]
-    lines += [f"  C * der(v[{k}]) = i[{k}] - i[{k + 1}];" for k in range(1, n)]
-    lines += [f"  C * der(v[{n}]) = i[{n}];", "end Ladder;"]
+    """Modelica text of the same RC ladder as :func:`structural_scaling.ladder`: the same
+    components (a pin connector, a partial one-port, resistor, capacitor, ground, constant
+    voltage, with the equations of ``acausal.library.electrical``) and the same
+    ``connect`` statements, one component declaration per stage (pymoca 0.12 does not
+    expand ``connect`` in ``for`` loops over component arrays). Not exercised where pymoca
+    is not installed."""
+    lines = [
+        "connector Pin Real v; flow Real i; end Pin;",
+        "partial model OnePort Pin p, n; Real v; Real i;",
+        "equation v = p.v - n.v; 0 = p.i + n.i; i = p.i; end OnePort;",
+        "model Resistor extends OnePort; parameter Real R = 1; equation v = R * i;"
+        " end Resistor;",
+        "model Capacitor extends OnePort(v(start = 0, fixed = true)); parameter Real C = 1;"
+        " equation C * der(v) = i; end Capacitor;",
+        "model Ground Pin p; equation p.v = 0; end Ground;",
+        "model ConstantVoltage extends OnePort; parameter Real V = 1; equation v = V;"
+        " end ConstantVoltage;",
+        "model Ladder", "  ConstantVoltage src; Ground g;"]
+    lines += [f"  Resistor r{k}; Capacitor c{k};" for k in range(n)]
+    lines += ["equation", "  connect(src.n, g.p);", "  connect(src.p, r0.p);"]
+    for k in range(n):
+        lines.append(f"  connect(r{k}.n, c{k}.p); connect(c{k}.n, g.p);")
+        if k + 1 < n:
+            lines.append(f"  connect(r{k}.n, r{k + 1}.p);")
+    lines.append("end Ladder;")
     return "\n".join(lines)
 
 
@@ -231,11 +259,12 @@ def main(argv: list[str] | None = None) -> None:
         previous, prev_n = (r["total_wall"], r["total_cpu"]), n
     if not args.no_pymoca:
         for n in (100, 300):
-            t = pymoca_time(n, args.pymoca_python)
+            repeat = args.repeat if n in results else 2
+            t = pymoca_time(n, args.pymoca_python, repeat)
             if t is None:
                 print("pymoca not available: comparison skipped", flush=True)
                 break
-            ours = (results[n] if n in results else run(n, 2))["total_wall"]
+            ours = (results[n] if n in results else run(n, repeat))["total_wall"]
             print(f"pymoca N={n}: {t:.3f} s vs acausal {ours:.3f} s: {t / ours:.1f}x "
                   f"(target >= 20x at N = 300)", flush=True)
 

@@ -263,19 +263,23 @@ def test_der_of_an_expression_is_the_chain_rule() -> None:
 
 def test_benchmark_runs_pymoca_through_another_interpreter(tmp_path: Path, monkeypatch) -> None:
     """A stand-in pymoca package on the other interpreter's path: the benchmark gets the
-    time measured there (the stand-in sleeps 0.05 s) and passes the Modelica text."""
+    time measured there (the stand-in sleeps 0.05 s per compile, the minimum of the repeats
+    is kept), passes the Modelica text, asks for a parse that bypasses pymoca's cache, and
+    refuses a model without the ladder's N states."""
     pkg = tmp_path / "pymoca"
     (pkg / "backends" / "casadi").mkdir(parents=True)
     (pkg / "__init__.py").write_text("")
     (pkg / "backends" / "__init__.py").write_text("")
     (pkg / "backends" / "casadi" / "__init__.py").write_text("")
-    (pkg / "parser.py").write_text("def parse(src):\n    assert 'model Ladder' in src\n"
+    (pkg / "parser.py").write_text("def parse(src, bypass_cache=False):\n"
+                                   "    assert 'model Ladder' in src and bypass_cache\n"
                                    "    return src\n")
     (pkg / "backends" / "casadi" / "generator.py").write_text(textwrap.dedent("""
-        import time
+        import time, types
         def generate(tree, name):
-            assert name == "Ladder" and "der(v[3])" in tree
+            assert name == "Ladder" and "connect(r2.n, c2.p)" in tree
             time.sleep(0.05)
+            return types.SimpleNamespace(states=["x"] * tree.count(" Capacitor c"))
     """))
     monkeypatch.setenv("PYTHONPATH", str(tmp_path))
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
@@ -283,9 +287,39 @@ def test_benchmark_runs_pymoca_through_another_interpreter(tmp_path: Path, monke
         import compile_scaling
     finally:
         sys.path.pop(0)
-    t = compile_scaling.pymoca_time(3, sys.executable)
+    t = compile_scaling.pymoca_time(3, sys.executable, repeat=2)
     assert t is not None and 0.05 <= t < 5.0
     assert compile_scaling.pymoca_time(3, str(tmp_path / "no-such-python")) is None
+    (pkg / "backends" / "casadi" / "generator.py").write_text(
+        "import types\ndef generate(tree, name):\n    return types.SimpleNamespace(states=[])\n")
+    assert compile_scaling.pymoca_time(3, sys.executable) is None
+
+
+def test_benchmark_gives_pymoca_the_same_ladder() -> None:
+    """The Modelica text pymoca compiles has the components and connections of
+    ``structural_scaling.ladder``: one resistor and one capacitor per stage, and the same
+    number of ``connect`` statements (counted on the acausal model's connection sets: every
+    stage joins its resistor's n, its capacitor's p and the next resistor's p, and the
+    capacitor's n with the ground)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        import compile_scaling
+    finally:
+        sys.path.pop(0)
+    n = 7
+    text = compile_scaling._modelica_ladder(n)
+    assert text.count(" Resistor r") == n and text.count(" Capacitor c") == n
+    model = ladder(n)
+    top = elaborate_model(model).top
+    calls = []
+    original = ac.connect
+    try:
+        ac.connect = lambda a, b: calls.append((str(a), str(b)))
+        model.equations(top)
+    finally:
+        ac.connect = original
+    assert text.count("connect(") == len(calls) == 3 * n + 1
+    assert ("<Pin rs[2].n>", "<Pin cs[2].p>") in calls and "connect(r2.n, c2.p)" in text
 
 
 def test_rc_ladder_components_used() -> None:
