@@ -14,6 +14,10 @@ Stages printed (seconds; one line on the wall clock, one in CPU time of the proc
 - ``statistics`` (the translation-log figures computed by ``compile``),
 - ``total``: wall and CPU time of the ``acausal.compile`` call.
 
+Every size is compiled in one process, so the compiler's imports are paid before the
+minimum is taken. The first compile in a fresh interpreter, imports of the compiler
+included, is printed apart, at N = 3 and 1,000.
+
 The stages are taken from ``causal.timings`` where the pipeline records them; the unit check,
 the problem set-up and the statistics are timed by wrapping their functions for the run,
 so that the same script measures an older checkout (``PYTHONPATH=/path/to/checkout``).
@@ -141,11 +145,11 @@ def run(n: int, repeat: int) -> dict[str, float]:
 
 
 #: pymoca's compile of the Modelica text of the ladder: parse + CasADi model, timed inside
-#: the interpreter that runs it (the parse bypasses pymoca's on-disk cache of parsed texts,
-#: which would otherwise serve the repeats and every later run of the same N), the minimum over ``repeat`` compiles as for acausal; the
-#: model must have the ladder's N states (the same system as acausal's). Run in this
-#: process, or by another interpreter (``--pymoca-python``) with the text on stdin and N and
-#: the repeat count as its arguments.
+#: the interpreter that runs it, the minimum over ``repeat`` compiles as for acausal. The
+#: parse bypasses pymoca's on-disk cache of parsed texts, which would otherwise serve the
+#: repeats and every later run of the same N. The model must have the ladder's N states
+#: (the same system as acausal's). Run in this process, or by another interpreter
+#: (``--pymoca-python``) with the text on stdin and N and the repeat count as arguments.
 _PYMOCA_CODE = """
 import sys, time
 from pymoca import parser
@@ -220,6 +224,32 @@ def _modelica_ladder(n: int) -> str:
     return "\n".join(lines)
 
 
+#: What a fresh interpreter runs to time a first compile: the language and the ladder are
+#: imported before the clock starts, the compiler (imported on first use) after.
+_FIRST_COMPILE = """
+import sys, time
+sys.path.insert(0, sys.argv[2])
+from structural_scaling import ladder
+import acausal as ac
+model = ladder(int(sys.argv[1]))
+t0 = time.perf_counter()
+ac.compile(model)
+print(time.perf_counter() - t0)
+"""
+
+
+def first_compile(n: int) -> float:
+    """Wall seconds of the first ``acausal.compile`` of the ladder in a fresh interpreter:
+    what a script waits for, the compiler's own imports included (``import acausal`` loads
+    the language only; its time is not counted here)."""
+    import subprocess
+
+    out = subprocess.run([sys.executable, "-c", _FIRST_COMPILE, str(n),
+                          os.path.dirname(os.path.abspath(__file__))],
+                         capture_output=True, text=True, check=True, timeout=3600)
+    return float(out.stdout.split()[-1])
+
+
 def _fmt(row: dict[str, float], clock: str, keys: list[str]) -> str:
     return "  ".join(f"{k}={row[f'{k}_{clock}']:.3f}" for k in keys if f"{k}_{clock}" in row)
 
@@ -257,6 +287,9 @@ def main(argv: list[str] | None = None) -> None:
                    f"{'met' if r['total_wall'] < target else 'NOT met'}" if target else "")
         print(f"   growth {growth}{verdict}", flush=True)
         previous, prev_n = (r["total_wall"], r["total_cpu"]), n
+    for n in (3, 1000):
+        print(f"first compile in a fresh interpreter, N={n}: {first_compile(n):.3f} s wall "
+              "(the compiler's imports included)", flush=True)
     if not args.no_pymoca:
         for n in (100, 300):
             repeat = args.repeat if n in results else 2

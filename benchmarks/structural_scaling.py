@@ -19,13 +19,11 @@ import argparse
 import time
 import types
 
-import networkx as nx
-
 import acausal as ac
-from acausal.compiler import pipeline
-from acausal.compiler.backend.statistics import compute
-from acausal.compiler.pipeline import analyse_structure
 from acausal.library.electrical import Capacitor, ConstantVoltage, Ground, Resistor
+
+# The compiler and networkx are imported where used, so that importing ``ladder`` loads the
+# language and the library only (compile_scaling times a first compile in a fresh process).
 
 
 def ladder(n: int) -> type:
@@ -53,6 +51,10 @@ def ladder(n: int) -> type:
 
 def run(n: int) -> dict[str, float]:
     """Flatten and analyse the ladder of ``n`` stages; print and return CPU time per pass."""
+    from acausal.compiler import pipeline
+    from acausal.compiler.backend.statistics import compute
+    from acausal.compiler.pipeline import analyse_structure
+
     model = ladder(n)
     # the pipeline times its passes with perf_counter (wall clock); measure CPU time instead
     pipeline._time = types.SimpleNamespace(perf_counter=time.process_time)
@@ -78,6 +80,8 @@ def run(n: int) -> dict[str, float]:
 
 def _nx_matching(cs) -> float:
     """CPU time of networkx's Hopcroft-Karp on the compiled system's bipartite graph."""
+    import networkx as nx
+
     s = cs.graph.structure
     G = nx.Graph()
     G.add_nodes_from((("e", e) for e in range(s.n_eqs)), bipartite=0)

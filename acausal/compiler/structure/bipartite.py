@@ -21,8 +21,10 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import networkx as nx
+if TYPE_CHECKING:  # networkx only for inspection: imported when first asked for (0.2 s)
+    import networkx as nx
 
 UNMATCHED = -1
 """Marker for "no partner": unmatched vertex, missing derivative."""
@@ -319,6 +321,8 @@ class Structure:
         Nodes are ``("e", i)`` (attribute ``bipartite=0``) and ``("v", j)`` (``bipartite=1``),
         both with a ``name`` attribute; edges carry ``solvable: bool``.
         """
+        import networkx as nx
+
         g = nx.Graph()
         g.add_nodes_from((("e", i), {"bipartite": 0, "name": nm})
                          for i, nm in enumerate(self.eq_names))
