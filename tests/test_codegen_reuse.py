@@ -222,12 +222,14 @@ def test_assignment_pattern_by_row_groups_gives_the_same_problem(monkeypatch, de
     many unknowns apart; forced here on a small ladder by lowering the threshold: to the
     equations with three unknowns and the ground's, or to the ground's balance of the 30
     capacitor currents alone): the colour classes, and so the generated functions, are those of CasADi's
-    one-piece pattern."""
+    one-piece pattern. (The ladder's pattern is otherwise read from alias elimination's
+    incidence, with no sweep: that shortcut is switched off here.)"""
     from acausal.compiler.backend import codegen
 
     cs = compile_structure(ladder(30))
     plain = codegen.generate_problem(cs).uid
     monkeypatch.setattr(codegen, "_DENSE_ROW", dense)
+    monkeypatch.setattr(codegen, "_kept_pattern", lambda *a, **k: None)
     calls = []
     original = ca.jacobian_sparsity
     monkeypatch.setattr(ca, "jacobian_sparsity", lambda *a: calls.append(1) or original(*a))

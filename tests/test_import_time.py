@@ -55,6 +55,18 @@ R(R=2.0)
     assert [name for name, yes in loaded.items() if yes] == []
 
 
+def test_compiling_a_model_loads_no_networkx():
+    # networkx serves inspection (Structure.to_networkx, blt.dependency_graph) only: a first
+    # compile does not pay its import
+    code = """
+import acausal as ac
+from acausal.library.demos import RC
+ac.compile(RC)
+"""
+    loaded = _loaded_after(code, ("networkx", "acausal.compiled"))
+    assert loaded == {"networkx": False, "acausal.compiled": True}
+
+
 def test_lazy_names_resolve_to_the_defining_modules():
     import acausal
     from acausal.compiled import CompiledModel, compile

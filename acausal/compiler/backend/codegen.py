@@ -15,7 +15,7 @@ of every entry each time it crosses into CasADi or back, seconds at 10^5 outputs
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import casadi as ca
 import numpy as np
@@ -26,7 +26,7 @@ from acausal.compiler.backend.events import (
     known_parameters,
     start_conditions,
 )
-from acausal.compiler.frontend.flat import FlatSystem
+from acausal.compiler.frontend.flat import FlatParameter, FlatSystem, FlatVariable
 from acausal.compiler.gc_pause import gc_paused
 from acausal.compiler.structure.causal import CausalSystem
 from acausal.compiler.structure.graph import SymbolicGraph, located_equation, start_value
@@ -71,16 +71,19 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
             residual_names.append(o.describe())  # as written (FlatEquation.describe)
     # every variable's symbol as one column, sliced below: a list of scalars costs microseconds
     # per element each time it is concatenated, a slice of a column a fraction of one
-    sym_col = _symbol_column(g)
-    assigned_defs = assignment_column(g, assignments, sym_col)
+    unknowns = _alias_unknowns(g)
+    sym_col = _symbol_column(g, unknowns)
+    assigned_defs = assignment_column(g, assignments, sym_col,
+                                      unknowns.numel() if unknowns is not None else 0)
 
-    x = take(sym_col, states) if states else ca.SX(0, 1)
-    z = take(sym_col, z_idx) if z_idx else ca.SX(0, 1)
+    x = _pick(sym_col, states) if states else ca.SX(0, 1)
+    z = _pick(sym_col, z_idx) if z_idx else ca.SX(0, 1)
     params = list(flat.parameters)
-    p_syms = [p.symbol for p in params] + [i.symbol for i in flat.inputs]
-    p_names = [p.name for p in params] + [i.name for i in flat.inputs]
-    p_values = [p.value for p in params] + [i.start if i.start is not None else 0.0
-                                             for i in flat.inputs]
+    n_params = len(params)
+    p_syms, p_names, p_values, p_lo, p_hi, p_units = _parameter_fields(params)
+    p_syms += [i.symbol for i in flat.inputs]
+    p_names += [i.name for i in flat.inputs]
+    p_values += [i.start if i.start is not None else 0.0 for i in flat.inputs]
     ev = cs.events
     known = known_parameters(ev) if ev is not None else []
     d_offset = len(p_syms)
@@ -111,51 +114,50 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
     extra: list[tuple[str, ca.SX, int]] = []
     for j, k in enumerate(known[:len(ev.discrete) if ev is not None else 0]):
         extra.append((k.name, k.symbol, d_offset + j))
-    extra += [(prm.name, sym, j) for j, (prm, sym) in enumerate(zip(params, p_syms))]
-    extra += [(i.name, i.symbol, len(params) + j) for j, i in enumerate(flat.inputs)]
+    extra += zip(p_names[:n_params], p_syms[:n_params], range(n_params))
+    extra += [(i.name, i.symbol, n_params + j) for j, i in enumerate(flat.inputs)]
     added = []
     for name, sym, at in extra:
         if name not in named:
             named.add(name)
             added.append((name, sym, at))
     all_syms = sym_col if len(g.symbols) == s.n_vars else sym_col[:s.n_vars, 0]
-    out_col = ca.vertcat(all_syms, eliminated, take(p, [at for _, _, at in added])) \
-        if added else ca.vertcat(all_syms, eliminated)
+    p_at = [at for _, _, at in added]
+    # (all of p in order, the common case: p itself, not a slice of every entry)
+    p_out = (p if p_at == list(range(len(p_syms))) else _pick(p, p_at) if p_at
+             else ca.SX(0, 1))
     # the parts travel as columns, each one object through the substitution: a Python list
     # of CasADi scalars costs a conversion per element each way (seconds at 10^5 outputs)
-    exprs = [take(sym_col, ode) if ode else ca.SX(0, 1), _residual_column(g, alg), out_col,
-             _column(init_res), _column(ev_exprs)]
-    if assignments and sum(e.numel() for e in exprs):
-        exprs = substitute_forward([take(sym_col, [v for _, v in assignments])],
-                                   [assigned_defs], exprs)
-    ode_c, alg_c, out_c, init_c, ev_c = exprs
+    assigned_vars = [v for _, v in assignments]
+    if assignments and max(assigned_vars) < s.n_vars and (not ode or max(ode) < s.n_vars):
+        # Only what the substitution changes goes through it: the assigned symbols (which
+        # come back as their resolved definitions) and the expressions. The variables'
+        # outputs are then their symbols with the assigned ones replaced, the derivatives
+        # of the states taken from them: the same entries as substituting every output,
+        # without the states and parameters passing through the substitution's function
+        # (most of its cost is building that function, per output).
+        asg = _pick(sym_col, assigned_vars)
+        asg_c, alg_c, el_c, init_c, ev_c = substitute_forward(
+            [asg], [assigned_defs],
+            [asg, _residual_column(g, alg), eliminated, _column(init_res), _column(ev_exprs)])
+        vars_c = ca.SX(all_syms)   # a copy: all_syms may be alias elimination's column
+        vars_c.nz[assigned_vars] = asg_c
+        ode_c = _pick(vars_c, ode) if ode else ca.SX(0, 1)
+        out_c = _stack([vars_c, el_c, p_out])
+    else:
+        out_col = _stack([all_syms, eliminated, p_out])
+        exprs = [_pick(sym_col, ode) if ode else ca.SX(0, 1), _residual_column(g, alg),
+                 out_col, _column(init_res), _column(ev_exprs)]
+        if assignments and sum(e.numel() for e in exprs):
+            exprs = substitute_forward([_pick(sym_col, assigned_vars)], [assigned_defs], exprs)
+        ode_c, alg_c, out_c, init_c, ev_c = exprs
     ev_e = _split(ev_c)
     outputs = ScalarOutputs(zip(out_names + [name for name, _, _ in added], _split(out_c)))
     if len(outputs) == out_c.numel():  # else a name given twice: DAEProblem checks
         outputs.column = out_c
 
-    _check_free([ode_c, alg_c], x, z, p, flat.time, "the generated equations")
-
     start_of = start_value
-    fixed: dict[str, float] = {}
-    guesses: dict[str, float] = {}
-    all_vars = {v.name: v for v in flat.variables}
-    for v in g.variables:
-        all_vars.setdefault(v.name, v)
-    units: dict[str, str] = {}
-    bounds: dict[str, tuple[float, float]] = {}
-    for name, var in all_vars.items():   # one pass: start values, units, bounds
-        if var.unit:
-            units[name] = var.unit
-        if var.min is not None or var.max is not None:
-            bounds[name] = (-np.inf if var.min is None else var.min,
-                            np.inf if var.max is None else var.max)
-        if var.start is None or not var.start_given:
-            continue
-        if var.fixed:
-            fixed[name] = float(var.start)
-        else:
-            guesses[name] = float(var.start)
+    fixed, guesses, units, bounds = _declared(flat.variables, g.variables)
 
     x_names = [g.variables[v].name for v in states]
     events = (event_data(ev, ev_e, layout, x, x_names, d_offset)
@@ -164,34 +166,87 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
         _check_free(list(ev_e), x, z, p, flat.time, "the event equations",
                     extra=events.flags)
     n_known = len(known)
-    problem = DAEProblem(
-        t=flat.time, x=x, z=z, p=p,
-        ode=ode_c, alg=alg_c,
-        x_names=x_names,
-        z_names=[g.variables[v].name for v in z_idx],
-        p_names=p_names, p_values=p_values,
-        x_start=np.array([start_of(g.variables[v]) for v in states], float),
-        x_nominal=np.array([np.nan if g.variables[v].nominal is None else g.variables[v].nominal
-                            for v in states], float),
-        z_start=np.array([start_of(g.variables[v]) for v in z_idx], float),
-        outputs=outputs, fixed=fixed,
-        initial_equations=init_c,
-        xdot=ca.SX(0, 1), guesses=guesses,
-        inputs=[i.name for i in flat.inputs],
-        residual_names=residual_names, block_of_z=block_of_z,
-        name=flat.name,
-        p_min=np.array([p.min if p.min is not None else -np.inf for p in params] +
-                       [-np.inf] * (len(flat.inputs) + n_known), float),
-        p_max=np.array([p.max if p.max is not None else np.inf for p in params] +
-                       [np.inf] * (len(flat.inputs) + n_known), float),
-        events=events,
-        structure=_structure_conditions(cs, p, p_names, p_values),
-        initial_equation_names=[r.origin.describe() for r in cs.reduced.initial_equations],
-        units=_units(units, flat),
-        bounds=bounds,
-    )
+    try:
+        problem = DAEProblem(
+            t=flat.time, x=x, z=z, p=p,
+            ode=ode_c, alg=alg_c,
+            x_names=x_names,
+            z_names=[g.variables[v].name for v in z_idx],
+            p_names=p_names, p_values=p_values,
+            x_start=np.array([start_of(g.variables[v]) for v in states], float),
+            x_nominal=np.array([np.nan if g.variables[v].nominal is None else g.variables[v].nominal
+                                for v in states], float),
+            z_start=np.array([start_of(g.variables[v]) for v in z_idx], float),
+            outputs=outputs, fixed=fixed,
+            initial_equations=init_c,
+            xdot=ca.SX(0, 1), guesses=guesses,
+            inputs=[i.name for i in flat.inputs],
+            residual_names=residual_names, block_of_z=block_of_z,
+            name=flat.name,
+            # (None: NaN, no bound for the problem)
+            p_min=np.array(p_lo + [-np.inf] * (len(flat.inputs) + n_known), float),
+            p_max=np.array(p_hi + [np.inf] * (len(flat.inputs) + n_known), float),
+            events=events,
+            structure=_structure_conditions(cs, p, p_names, p_values),
+            initial_equation_names=[r.origin.describe() for r in cs.reduced.initial_equations],
+            units=_units(units, flat, p_units),
+            bounds=bounds,
+        )
+    except ValueError:
+        # the problem's packed function rejects free symbols; in the generated equations
+        # they are a compiler bug, named by this check (run only then: it would build a
+        # second function of the whole problem)
+        _check_free([ode_c, alg_c], x, z, p, flat.time, "the generated equations")
+        raise
     start_conditions(problem)
     return problem
+
+
+def _declared(flat_vars: Sequence[FlatVariable], graph_vars: Sequence[FlatVariable]
+              ) -> tuple[dict[str, float], dict[str, float], dict[str, str],
+                         dict[str, tuple[float, float]]]:
+    """The fixed start values, the guesses, the units and the bounds declared by the
+    variables: every flat variable, then those of the graph that are not (the ones index
+    reduction adds), each name once (in the order of its first variable, with the values of
+    the last flat variable of a name given twice, as a dict of them by name would keep).
+
+    One pass over the variables reads all four: at 10^5 variables each pass over them
+    costs tens of milliseconds, more per variable the larger the model (they are spread
+    over the whole heap)."""
+    fixed: dict[str, float] = {}
+    guesses: dict[str, float] = {}
+    units: dict[str, str] = {}
+    bounds: dict[str, tuple[float, float]] = {}
+    seen: set[str] = set()
+
+    def read(variables: Iterable[FlatVariable]) -> None:
+        for var in variables:
+            name = var.name
+            seen.add(name)
+            if var.unit:
+                units[name] = var.unit
+            if var.min is not None or var.max is not None:
+                bounds[name] = (-np.inf if var.min is None else var.min,
+                                np.inf if var.max is None else var.max)
+            if var.start is None or not var.start_given:
+                continue
+            if var.fixed:
+                fixed[name] = float(var.start)
+            else:
+                guesses[name] = float(var.start)
+
+    read(flat_vars)
+    if len(seen) != len(flat_vars):   # a name given twice: read again, once per name
+        for d in (fixed, guesses, units, bounds):
+            d.clear()
+        read({v.name: v for v in flat_vars}.values())
+    extra: list[FlatVariable] = []
+    for v in graph_vars:
+        if v.name not in seen:
+            seen.add(v.name)
+            extra.append(v)
+    read(extra)
+    return fixed, guesses, units, bounds
 
 
 def solve_assignments(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]
@@ -202,7 +257,7 @@ def solve_assignments(g: SymbolicGraph, assignments: Sequence[tuple[int, int]]
 
 
 def assignment_column(g: SymbolicGraph, assignments: Sequence[tuple[int, int]],
-                      symbols: ca.SX | None = None) -> ca.SX:
+                      symbols: ca.SX | None = None, kept: int | None = None) -> ca.SX:
     """The explicit solution of every assignment ``(equation, variable)`` of the plan, as
     one column in the order of ``assignments``: the same expressions as
     :meth:`SymbolicGraph.solve_for` one by one, built in a few vectorised CasADi calls
@@ -218,7 +273,14 @@ def assignment_column(g: SymbolicGraph, assignments: Sequence[tuple[int, int]],
     :meth:`~SymbolicGraph.solve_for`. The parts stay columns (put in order by one indexing),
     never lists of scalars: each scalar crossing into or out of CasADi costs microseconds.
     ``symbols``, when the caller has it, is the column of all of ``g.symbols`` (the assigned
-    variables are then sliced from it instead of concatenated again).
+    variables are then sliced from it instead of concatenated again), ``kept`` the number
+    of alias unknowns the graph starts with (the size of :func:`_alias_unknowns`, 0 for
+    none; None: looked up here).
+
+    The dependency pattern is read from alias elimination's incidence where it holds (the
+    equations still its residuals, the variables still its unknowns: :func:`_kept_pattern`),
+    instead of another sparsity sweep of the whole graph, which costs more per equation the
+    larger the model is.
     """
     linear: list[int] = []
     other: list[int] = []
@@ -226,30 +288,73 @@ def assignment_column(g: SymbolicGraph, assignments: Sequence[tuple[int, int]],
         (linear if g.kinds.get((e, v)) in _LINEAR else other).append(k)
     parts: list[ca.SX] = []
     if linear:
-        res = _residual_column(g, [assignments[k][0] for k in linear])
-        var = (take(symbols, [assignments[k][1] for k in linear]) if symbols is not None
-               else ca.vertcat(*[g.symbols[assignments[k][1]] for k in linear]))
-        coef = ca.vertcat(*[g.coef[assignments[k]] for k in linear])
         eqs = [assignments[k][0] for k in linear]
-        classes = _colour_pattern(len(linear), *_dependency_pattern(g, eqs, res, var))
-        zeroed = ca.vertcat(*[ca.substitute(res[rows], var[rows], ca.SX.zeros(len(rows)))
-                              for rows in classes])
+        vs = [assignments[k][1] for k in linear]
+        res, sliced = _residuals(g, eqs)
+        var = (_pick(symbols, vs) if symbols is not None
+               else ca.vertcat(*[g.symbols[v] for v in vs]))
+        keys = [assignments[k] for k in linear]
+        # one indexing of the column the graph split its coefficients from, where it keeps
+        # it (SymbolicGraph.coefficient_column), instead of a conversion of every scalar
+        joined = getattr(g, "coefficient_column", None)
+        coef = joined(keys) if joined is not None else ca.vertcat(*[g.coef[k] for k in keys])
+        pattern = _kept_pattern(g, eqs, vs, kept) if sliced else None
+        classes = _colour_pattern(len(linear), *(
+            pattern if pattern is not None else _dependency_pattern(g, eqs, res, var)))
+        zeroed = _stack([ca.substitute(_pick(res, rows), _pick(var, rows), ca.SX.zeros(len(rows)))
+                         for rows in classes])
         if len(classes) > 1:  # back to the order of ``linear``
-            zeroed = take(zeroed, np.argsort(np.concatenate(classes), kind="stable"))
+            zeroed = _pick(zeroed, np.argsort(np.concatenate(classes), kind="stable"))
         parts.append(-zeroed / coef)
     if other:
         parts.append(ca.vertcat(*[g.solve_for(*assignments[k]) for k in other]))
     if not parts:
         return ca.SX(0, 1)
-    col = ca.vertcat(*parts)
+    col = _stack(parts)
     if linear and other:  # entry i of col is assignment (linear + other)[i]
-        col = take(col, np.argsort(np.array(linear + other), kind="stable"))
+        col = _pick(col, np.argsort(np.array(linear + other), kind="stable"))
     return col
 
 
 #: Equations with more unknowns than this are differentiated apart in
 #: :func:`_dependency_pattern`.
 _DENSE_ROW = 64
+
+
+def _kept_pattern(g: SymbolicGraph, eqs: list[int], variables: list[int],
+                  kept: int | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_dependency_pattern` of the residuals of ``eqs`` in the symbols of
+    ``variables``, read from the incidence alias elimination computed
+    (``AliasResult.incidence``: the exact dependency pattern of its residual column in its
+    unknown column) instead of a sweep: row ``i`` depends on column ``j`` where the unknown
+    of ``variables[j]`` is in that incidence of ``eqs[i]``. The caller has checked that the
+    residuals of ``eqs`` are the entries of that column; None (sweep instead) when there is
+    no current incidence or a variable is not one of its unknowns (one index reduction
+    added, or the graph's symbols no longer the alias unknowns). ``kept``: the size of
+    :func:`_alias_unknowns` of ``g`` (0: none) when the caller has it."""
+    red = getattr(g, "reduced", None)
+    inc = red.incidence() if red is not None else None
+    if inc is None:
+        return None
+    if kept is None:
+        col = _alias_unknowns(g)
+        kept = col.numel() if col is not None else 0
+    n = kept
+    vs = np.asarray(variables, dtype=np.int64)
+    if not n or (len(vs) and int(vs.max()) >= n):
+        return None
+    indptr, cols = inc
+    e = np.asarray(eqs, dtype=np.int64)
+    start, count = indptr[e], indptr[e + 1] - indptr[e]
+    rows = np.repeat(np.arange(len(e), dtype=np.int64), count)
+    # the positions of row i's entries in ``cols``: start[i], start[i] + 1, ...
+    at = np.arange(len(rows), dtype=np.int64) - np.repeat(np.cumsum(count) - count, count) \
+        + np.repeat(start, count)
+    position = np.full(n, -1, dtype=np.int64)
+    position[vs] = np.arange(len(vs), dtype=np.int64)
+    col = position[cols[at]]
+    hit = col >= 0
+    return rows[hit], col[hit]
 
 
 def _dependency_pattern(g: SymbolicGraph, eqs: list[int], res: ca.SX, var: ca.SX
@@ -269,25 +374,38 @@ def _dependency_pattern(g: SymbolicGraph, eqs: list[int], res: ca.SX, var: ca.SX
         return np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
     rows_all, cols_all = [], []
     for part in (np.setdiff1d(np.arange(len(eqs)), dense), dense):
-        r, c = ca.jacobian_sparsity(take(res, part), var).get_triplet()
+        r, c = ca.jacobian_sparsity(_pick(res, part), var).get_triplet()
         rows_all.append(part[np.asarray(r, dtype=np.int64)])
         cols_all.append(np.asarray(c, dtype=np.int64))
     return np.concatenate(rows_all), np.concatenate(cols_all)
 
 
-def _symbol_column(g: SymbolicGraph) -> ca.SX:
-    """Every variable's symbol of ``g`` as one column: the column alias elimination kept of
-    its unknowns (``AliasResult.unknown_vector``, where it has one) for the variables that
-    are still its variables, in its order (those added by index reduction after them
-    concatenated), else a concatenation of all."""
+def _alias_unknowns(g: SymbolicGraph) -> ca.SX | None:
+    """The column alias elimination kept of its unknowns (``AliasResult.unknown_vector``,
+    of which ``AliasResult.incidence`` gives the pattern) when the first symbols of ``g``
+    are, in order, those unknowns (index reduction appends the ones it adds); else None."""
     red = getattr(g, "reduced", None)   # (None too for a stand-in graph of a test)
-    if red is not None:
-        kept = red.variables
-        n = len(kept)
-        if 0 < n <= len(g.symbols) and all(a is v.symbol for a, v in zip(g.symbols, kept)):
-            col = red.unknown_vector()
-            if col.shape == (n, 1):
-                return col if n == len(g.symbols) else ca.vertcat(col, _column(g.symbols[n:]))
+    if red is None:
+        return None
+    kept = red.variables
+    n = len(kept)
+    if 0 < n <= len(g.symbols) and all(a is v.symbol for a, v in zip(g.symbols, kept)):
+        col = red.unknown_vector()
+        if col.shape == (n, 1):
+            return col
+    return None
+
+
+def _symbol_column(g: SymbolicGraph, unknowns: ca.SX | None | bool = False) -> ca.SX:
+    """Every variable's symbol of ``g`` as one column: the column alias elimination kept of
+    its unknowns (:func:`_alias_unknowns`, where it has one) for the variables that are
+    still its variables, in its order (those added by index reduction after them
+    concatenated), else a concatenation of all. ``unknowns``: :func:`_alias_unknowns` of
+    ``g`` when the caller has it (False: not looked up yet)."""
+    col = _alias_unknowns(g) if unknowns is False else unknowns
+    if col is not None:
+        n = col.numel()
+        return col if n == len(g.symbols) else _stack([col, _column(g.symbols[n:])])
     return _column(g.symbols)
 
 
@@ -297,6 +415,12 @@ def _residual_column(g: SymbolicGraph, eqs: list[int]) -> ca.SX:
     graph's residuals are) when every one of them is still that residual (not one added or
     rewritten by the structural passes: a differentiated or combined equation), else
     concatenated."""
+    return _residuals(g, eqs)[0]
+
+
+def _residuals(g: SymbolicGraph, eqs: list[int]) -> tuple[ca.SX, bool]:
+    """:func:`_residual_column` of ``eqs``, and whether it was sliced from alias
+    elimination's column (every one of the equations is still the residual it kept)."""
     red = getattr(g, "reduced", None)   # (None too for a stand-in graph of a test)
     if red is not None and eqs:
         kept = red.equations
@@ -304,13 +428,45 @@ def _residual_column(g: SymbolicGraph, eqs: list[int]) -> ca.SX:
         if all(e < n and g.residuals[e] is kept[e].residual for e in eqs):
             col = red.residual_vector()
             if col.numel() == n:
-                return take(col, eqs)
-    return _column([g.residuals[e] for e in eqs])
+                return _pick(col, eqs), True
+    return _column([g.residuals[e] for e in eqs]), False
 
 
 def _column(exprs: list[ca.SX]) -> ca.SX:
     """``vertcat`` of the expressions (an empty column for none)."""
     return ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
+
+
+def _stack(parts: Sequence[ca.SX]) -> ca.SX:
+    """``vertcat`` of columns, written into one dense column by slices of its nonzeros.
+
+    CasADi concatenates vertically by transposing every part, concatenating the rows and
+    transposing back: several copies of every entry and new patterns of the full length,
+    6 to 7 times the cost of one copy and more per entry the longer the column (0.1 s for
+    the 150k outputs of a ladder of 10^4 stages, 0.6 s at 10^6 entries). The entries are
+    the same nodes (so the functions built from them are the same); parts that are not
+    dense columns are concatenated by CasADi."""
+    parts = [x for x in parts if x.numel()]
+    if not parts:
+        return ca.SX(0, 1)
+    if len(parts) == 1 or not all(x.size2() == 1 and x.is_dense() for x in parts):
+        return ca.vertcat(*parts)
+    col = ca.SX(ca.Sparsity.dense(sum(x.numel() for x in parts), 1))
+    k = 0
+    for x in parts:
+        m = x.numel()
+        col.nz[k:k + m] = x
+        k += m
+    return col
+
+
+def _pick(col: ca.SX, idx: Sequence[int] | np.ndarray) -> ca.SX:
+    """Entries ``idx`` of a column as a column: :func:`take`, read as nonzeros when the
+    column is dense (the same entries, without the row-and-column indexing: about half the
+    cost)."""
+    if col.size2() == 1 and col.numel() > 1 and col.is_dense():
+        return col.nz[np.asarray(idx, dtype=np.int64).tolist()]
+    return take(col, idx)
 
 
 def _split(col: ca.SX) -> list[ca.SX]:
@@ -355,12 +511,39 @@ def _colour_pattern(n: int, rows: np.ndarray, cols: np.ndarray) -> list[list[int
     return classes if n else []
 
 
-def _units(units: dict[str, str], flat: FlatSystem) -> dict[str, str]:
+def _units(units: dict[str, str], flat: FlatSystem,
+           parameter_units: list[tuple[str, str]] | None = None) -> dict[str, str]:
     """Declared unit by name: ``units`` (those of the variables and derivatives, ``"der(x)"``
-    carrying the unit of x over s) and those of the top-level inputs and parameters."""
+    carrying the unit of x over s) and those of the top-level inputs and parameters
+    (``parameter_units``: the ``(name, unit)`` of those that have one, when the caller read
+    them already)."""
     units.update({u.name: u.unit for u in flat.inputs if u.unit})
-    units.update({q.name: q.unit for q in flat.parameters if q.unit})
+    units.update(parameter_units if parameter_units is not None else
+                 {q.name: q.unit for q in flat.parameters if q.unit})
     return units
+
+
+def _parameter_fields(params: Sequence[FlatParameter]
+                      ) -> tuple[list[ca.SX], list[str], list[float], list[float | None],
+                                 list[float | None], list[tuple[str, str]]]:
+    """Symbols, names, values, lower and upper bounds (None: none) of the parameters, and
+    the ``(name, unit)`` of those with a unit: one pass over them instead of one per field
+    (at 10^4 parameters and more, reading the objects again costs more than the lists)."""
+    syms: list[ca.SX] = []
+    names: list[str] = []
+    values: list[float] = []
+    lo: list[float | None] = []
+    hi: list[float | None] = []
+    units: list[tuple[str, str]] = []
+    for q in params:
+        syms.append(q.symbol)
+        names.append(q.name)
+        values.append(q.value)
+        lo.append(q.min)
+        hi.append(q.max)
+        if q.unit:
+            units.append((q.name, q.unit))
+    return syms, names, values, lo, hi, units
 
 
 def _structure_conditions(cs: CausalSystem, p: ca.SX, p_names: list[str],

@@ -28,6 +28,7 @@ connector variable, then the shorter path, then declaration order.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import repeat
 
 import casadi as ca
 import numpy as np
@@ -35,17 +36,76 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, minimum_spanning_tree
 
 from acausal.compiler.frontend.flat import FlatEquation, FlatSystem, FlatVariable
-from acausal.compiler.symbolic.linear import LinearInfo, analyse, constant_values, sparsity, take
+from acausal.compiler.symbolic.linear import (
+    LinearInfo,
+    analyse,
+    column,
+    constant_values,
+    sparsity,
+    take,
+    unique,
+)
 
 
-@dataclass
+class _Entries:
+    """A column whose entries are made separate SX objects on first request, all at once
+    (one ``vertsplit``): the eliminated expressions are mostly used as the whole column
+    (:meth:`AliasResult.eliminated_vector`), and splitting 10^5 of them costs a tenth of a
+    second that only a report reading one of them needs."""
+
+    __slots__ = ("column", "_split")
+
+    def __init__(self, column: ca.SX) -> None:
+        self.column = column
+        self._split: list[ca.SX] | None = None
+
+    def entry(self, k: int) -> ca.SX:
+        if self._split is None:
+            self._split = ca.vertsplit(self.column) if self.column.numel() else []
+        return self._split[k]
+
+
 class Eliminated:
-    """An eliminated variable: its expression in the remaining unknowns and parameters."""
+    """An eliminated variable: its expression in the remaining unknowns and parameters.
 
-    variable: FlatVariable
-    expr: ca.SX
-    kind: str  # alias, negated_alias, constant, parameter
-    equation: FlatEquation | None = None
+    ``Eliminated(variable, expr, kind, equation=None)``; ``kind`` is one of ``alias``,
+    ``negated_alias``, ``constant``, ``parameter``. The elimination makes its entries
+    from the column of its expressions (``expr`` is read from that column when first
+    asked for); assigning ``expr`` detaches an entry from it.
+    """
+
+    __slots__ = ("variable", "_expr", "kind", "equation", "_column", "_k")
+
+    def __init__(self, variable: FlatVariable, expr: ca.SX | None, kind: str,
+                 equation: FlatEquation | None = None, _column: _Entries | None = None,
+                 _k: int = -1) -> None:
+        self.variable = variable
+        self._expr = expr
+        self.kind = kind
+        self.equation = equation
+        self._column = _column
+        self._k = _k
+
+    @property
+    def expr(self) -> ca.SX:
+        """The expression of the variable in the remaining unknowns and parameters."""
+        if self._expr is None and self._column is not None:
+            self._expr = self._column.entry(self._k)
+        return self._expr
+
+    @expr.setter
+    def expr(self, value: ca.SX) -> None:
+        self._expr = value
+        self._column = None
+
+    @property
+    def from_column(self) -> bool:
+        """Whether ``expr`` is still the entry of the elimination's column."""
+        return self._column is not None
+
+    def __repr__(self) -> str:
+        return (f"Eliminated(variable={self.variable!r}, expr={self.expr!r}, "
+                f"kind={self.kind!r}, equation={self.equation!r})")
 
 
 @dataclass
@@ -153,8 +213,9 @@ class AliasResult:
     rounds: int = 0
     _vector: ca.SX | None = field(default=None, repr=False, compare=False)
     provenance: Provenance | None = field(default=None, repr=False, compare=False)
-    _eliminated_vector: tuple[ca.SX, list[ca.SX]] | None = field(default=None, repr=False,
-                                                                 compare=False)
+    _eliminated_vector: tuple[ca.SX, list[Eliminated]] | None = field(default=None,
+                                                                      repr=False,
+                                                                      compare=False)
     _unknowns: ca.SX | None = field(default=None, repr=False, compare=False)
     _incidence: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False,
                                                             compare=False)
@@ -166,9 +227,9 @@ class AliasResult:
         kept = self._eliminated_vector
         values = list(self.eliminated.values())
         if kept is not None and len(kept[1]) == len(values) and all(
-                e.expr is x for e, x in zip(values, kept[1])):
+                e is x and x.from_column for e, x in zip(values, kept[1])):
             return kept[0]
-        return ca.vertcat(*[e.expr for e in values]) if values else ca.SX(0, 1)
+        return column([e.expr for e in values])
 
     def sources(self, eq: FlatEquation) -> list[FlatEquation]:
         """The original equations alias elimination substituted into the equation ``eq``
@@ -181,8 +242,7 @@ class AliasResult:
         v = self._vector
         if v is not None and v.numel() == len(self.equations):
             return v
-        return (ca.vertcat(*[e.residual for e in self.equations]) if self.equations
-                else ca.SX(0, 1))
+        return column([e.residual for e in self.equations])
 
     def unknown_vector(self) -> ca.SX:
         """The symbols of :attr:`variables` as one column (taken from the column the
@@ -190,8 +250,7 @@ class AliasResult:
         u = self._unknowns
         if u is not None and u.numel() == len(self.variables):
             return u
-        return (ca.vertcat(*[v.symbol for v in self.variables]) if self.variables
-                else ca.SX(0, 1))
+        return column([v.symbol for v in self.variables])
 
     def incidence(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The CSR incidence (row pointer, columns) of :meth:`residual_vector` in
@@ -274,7 +333,7 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
                               if v.kind == "derivative" and v.derivative_of}
     origins = list(flat.equations)
     R = flat.residuals() if origins else ca.SX(0, 1)
-    U_all = ca.vertcat(*[v.symbol for v in variables]) if variables else ca.SX(0, 1)
+    U_all = column([v.symbol for v in variables])
     n_e = len(origins)
     alive_v = np.ones(len(variables), dtype=bool)
     # the derivative variable of each variable (-1: none), for the propagation to der()
@@ -299,11 +358,12 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
     while enabled and len(dirty) and len(vidx):
         rounds += 1
         eidx = dirty
-        U = take(U_all, vidx)
-        Rd = take(R, eidx)
+        # the first round looks at everything: the columns themselves, not copies
+        U = U_all if len(vidx) == U_all.numel() else take(U_all, vidx)
+        Rd = R if len(eidx) == n_e else take(R, eidx)
         indptr, cols = sparsity(Rd, U)
         deg = np.diff(indptr)
-        keep = ~np.isin(inc_e, eidx)
+        keep = ~_mask(eidx, n_e)[inc_e]
         inc_e = np.concatenate((inc_e[keep], np.repeat(eidx, deg)))
         inc_v = np.concatenate((inc_v[keep], vidx[cols]))
         current = True
@@ -312,12 +372,12 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
         if not len(cand):
             break
         in_cand = np.repeat(small, deg)
-        ccols = np.unique(cols[in_cand])
-        # the candidates' incidence is a part of the one just computed
+        # the candidates' incidence is a part of the one just computed (in the columns of
+        # U: the unknowns of each chunk of their Jacobian are taken from it alike)
         cpat = (np.concatenate(([0], np.cumsum(deg[cand]))).astype(np.int64),
-                np.searchsorted(ccols, cols[in_cand]).astype(np.int64))
-        info = analyse(take(Rd, cand), take(U, ccols), t, pattern=cpat)
-        gvar = vidx[ccols[info.cols]]           # global variable of each candidate nonzero
+                cols[in_cand].astype(np.int64))
+        info = analyse(take(Rd, cand), U, t, pattern=cpat)
+        gvar = vidx[info.cols]                  # global variable of each candidate nonzero
         geq = eidx[cand]                          # global equation of each candidate row
         alias_rows, const_eq, values = _classify(info, gvar, np.array(is_der, dtype=bool))
         r_now = len(rounds_done)
@@ -409,15 +469,15 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
         # these can have become simple, and only their unknowns need to be looked at next
         gone = np.zeros(len(variables), dtype=bool)
         gone[new_var] = True
-        dirty = np.unique(inc_e[gone[inc_v] & alive_e[inc_e]])
+        dirty = np.flatnonzero(_mask(inc_e[gone[inc_v] & alive_e[inc_e]], n_e))
         if len(dirty):
             idx = dirty.tolist()
             R[idx, 0] = ca.substitute(take(R, idx), take(U_all, new_var), exprs)
             current = False
-            old = inc_v[np.isin(inc_e, dirty)]
-            vidx = np.unique(np.concatenate((old[~gone[old]],
-                                             np.array([v for _, v, _ in from_var],
-                                                      dtype=np.int64))))
+            old = inc_v[_mask(dirty, n_e)[inc_e]]
+            vidx = np.flatnonzero(_mask(np.concatenate((
+                old[~gone[old]], np.array([v for _, v, _ in from_var], dtype=np.int64))),
+                len(variables)))
         if rounds > 50:
             break
     eliminated, elim_vector = _resolve_chains(rounds_done, variables, origins, U_all)
@@ -435,6 +495,14 @@ def eliminate_aliases(flat: FlatSystem, *, enabled: bool = True) -> AliasResult:
         del prov.edges[len(rounds_done):], prov.const_eq[len(rounds_done):]
     return AliasResult(rem_vars, rem_eqs, eliminated, init, rounds, R_rem, prov, elim_vector,
                        U_rem, incidence)
+
+
+def _mask(idx: np.ndarray, n: int) -> np.ndarray:
+    """The boolean mask of the indices ``idx`` among ``range(n)`` (its ``flatnonzero`` is
+    ``np.unique(idx)``, its lookup ``np.isin(x, idx)``, both without sorting)."""
+    m = np.zeros(n, dtype=bool)
+    m[idx] = True
+    return m
 
 
 def _remaining_incidence(inc_e: np.ndarray, inc_v: np.ndarray, alive_e: np.ndarray,
@@ -473,20 +541,27 @@ def _classify(info: LinearInfo, gvar: np.ndarray, is_der: np.ndarray
     two = np.flatnonzero(deg == 2)
     k0, k1 = p[two], p[two] + 1
     with np.errstate(invalid="ignore"):
-        ok = (info.offset_is_const[two] & (info.offset_value[two] == 0.0) & cst[k0] &
-              cst[k1] & (cval[k0] != 0) & (cval[k1] != 0) &
-              ~(np.abs(np.abs(cval[k0]) - np.abs(cval[k1])) > 1e-14 * np.abs(cval[k0])))
-    a, b = gvar[k0[ok]], gvar[k1[ok]]
-    keep = ~(is_der[a] | is_der[b])
-    rows, a, b = two[ok][keep], a[keep], b[keep]
-    s = (-cval[k1[ok]] / cval[k0[ok]])[keep]
-    alias_rows = (rows, a, b, s, _spanning_rows(a, b))
+        ok2 = (cst[k0] & cst[k1] & (cval[k0] != 0) & (cval[k1] != 0) &
+               ~(np.abs(np.abs(cval[k0]) - np.abs(cval[k1])) > 1e-14 * np.abs(cval[k0])))
+    ok2 &= ~(is_der[gvar[k0]] | is_der[gvar[k1]])
     one = np.flatnonzero(deg == 1)
     k = p[one]
-    ok = (np.diff(info.dep_indptr)[k] == 0) & ~info.coef_time[k] & ~info.offset_time[one]
-    ok &= ~(cst[k] & (cval[k] == 0.0))
-    one, k = one[ok], k[ok]
-    values = -take(info.offset, one) / take(info.coef_vec, k) if len(one) else None
+    ok1 = (np.diff(info.dep_indptr)[k] == 0) & ~info.coef_time[k]
+    ok1 &= ~(cst[k] & (cval[k] == 0.0))
+    # the offsets of the rows their coefficients leave in question only
+    need = np.flatnonzero(_mask(np.concatenate((two[ok2], one[ok1])), info.n_eq))
+    at = np.full(info.n_eq, -1, dtype=np.int64)
+    at[need] = np.arange(len(need))
+    off, off_const, off_value, off_time = info.offsets(need)
+    i2 = at[two[ok2]]
+    ok2[ok2] = off_const[i2] & (off_value[i2] == 0.0)
+    k0, k1 = k0[ok2], k1[ok2]
+    rows, a, b = two[ok2], gvar[k0], gvar[k1]
+    s = -cval[k1] / cval[k0]
+    alias_rows = (rows, a, b, s, _spanning_rows(a, b))
+    ok1[ok1] = ~off_time[at[one[ok1]]]
+    one, k = one[ok1], k[ok1]
+    values = -take(off, at[one]) / take(info.coef_vec, k) if len(one) else None
     var = gvar[k]
     j = np.flatnonzero(~is_der[var])
     cvar, first = np.unique(var[j], return_index=True)   # the first row of each variable
@@ -546,7 +621,7 @@ def _groups(alias_rows: tuple[np.ndarray, ...], const_eq: tuple[np.ndarray, ...]
     cvar, crow, cj = const_eq
     used_eq: dict[int, str] = dict.fromkeys(rows[used].tolist(), "alias")
     ua, ub, us = a[used], b[used], s[used] > 0
-    verts = np.unique(np.concatenate((ua, ub, cvar)))
+    verts = unique(np.concatenate((ua, ub, cvar)))
     n = len(verts)
     if not n:
         return used_eq, [], [], [], [], []
@@ -566,7 +641,7 @@ def _groups(alias_rows: tuple[np.ndarray, ...], const_eq: tuple[np.ndarray, ...]
     verts, sign, grank = verts[order], sign[order], grank[order]
     n_groups = len(first)
     vl = verts.tolist()
-    is_c = np.isin(verts, cvar)
+    is_c = _mask(cvar, len(variables))[verts]
     const_group = np.zeros(n_groups, dtype=bool)
     const_group[grank[is_c]] = True
     # the first constant member of each constant group
@@ -631,10 +706,12 @@ def _merge_start(rep: FlatVariable, m: FlatVariable, s: float) -> bool:
 
 def _resolve_chains(rounds: list[_Round], variables: list[FlatVariable],
                     origins: list[FlatEquation], U_all: ca.SX
-                    ) -> tuple[dict[str, Eliminated], tuple[ca.SX, list[ca.SX]] | None]:
+                    ) -> tuple[dict[str, Eliminated], tuple[ca.SX, list[Eliminated]] | None]:
     """Make every eliminated expression refer only to remaining unknowns (later rounds may
     eliminate a representative chosen earlier), and return them by name in elimination order,
-    with their column and its entries (None when a name came twice: not one entry each).
+    with their column and the entries made from it, in its order (None when a name came
+    twice: not one entry each). The entries read their expressions from the column of their
+    round when first asked (:class:`_Entries`).
     """
     later_syms: list[ca.SX] = []
     later_exprs: list[ca.SX] = []
@@ -644,24 +721,25 @@ def _resolve_chains(rounds: list[_Round], variables: list[FlatVariable],
         later_syms.insert(0, take(U_all, r.var))
         later_exprs.insert(0, r.exprs)
     eliminated: dict[str, Eliminated] = {}
-    entries: list[ca.SX] = []
+    entries: list[Eliminated] = []
     for r in rounds:
-        split = ca.vertsplit(r.exprs)
-        entries += split
         vs = [variables[a] for a in r.var]
         eqs = [origins[e] if e is not None else None for e in r.eq]
-        eliminated.update(zip([v.name for v in vs], map(Eliminated, vs, split, r.kind, eqs)))
+        made = list(map(Eliminated, vs, repeat(None), r.kind, eqs, repeat(_Entries(r.exprs)),
+                        range(len(vs))))
+        entries += made
+        eliminated.update(zip([v.name for v in vs], made))
     if not rounds:
         return eliminated, None
-    column = ca.vertcat(*[r.exprs for r in rounds])
-    return eliminated, ((column, entries) if len(entries) == len(eliminated) else None)
+    col = ca.vertcat(*[r.exprs for r in rounds])
+    return eliminated, ((col, entries) if len(entries) == len(eliminated) else None)
 
 
 def _substitute_initial(flat: FlatSystem, rounds: list[_Round], U_all: ca.SX
                         ) -> list[ReducedEquation]:
     if not flat.initial_equations:
         return []
-    R = ca.vertcat(*[e.residual for e in flat.initial_equations])
+    R = column([e.residual for e in flat.initial_equations])
     if rounds:
         R = ca.substitute(R, ca.vertcat(*[take(U_all, r.var) for r in rounds]),
                           ca.vertcat(*[r.exprs for r in rounds]))

@@ -360,8 +360,9 @@ class FlatSystem:
             return cached[1]
         if not self.equations:
             return ca.SX(0, 1)
-        col = (ca.vertcat(*[e.lhs for e in self.equations]) -
-               ca.vertcat(*[e.rhs for e in self.equations]))
+        from acausal.compiler.symbolic.linear import column
+
+        col = column([e.lhs for e in self.equations]) - column([e.rhs for e in self.equations])
         self.__dict__["_residual_column"] = (len(self.equations), col)
         return col
 
@@ -369,7 +370,9 @@ class FlatSystem:
         """Residuals of all equations, built in one vectorised subtraction and cached."""
         missing = [e for e in self.equations if "_residual" not in e.__dict__]
         if missing:
-            diff = ca.vertcat(*[e.lhs for e in missing]) - ca.vertcat(*[e.rhs for e in missing])
+            from acausal.compiler.symbolic.linear import column
+
+            diff = column([e.lhs for e in missing]) - column([e.rhs for e in missing])
             for e, r in zip(missing, ca.vertsplit(diff)):
                 e.__dict__["_residual"] = r
         return [e.residual for e in self.equations]

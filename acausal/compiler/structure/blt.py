@@ -18,14 +18,17 @@ import heapq
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import networkx as nx
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from acausal.compiler.gc_pause import gc_paused
 from acausal.compiler.structure.bipartite import UNMATCHED
+
+if TYPE_CHECKING:  # networkx only for inspection: imported when first asked for (0.2 s)
+    import networkx as nx
 
 __all__ = ["Block", "blt", "dependency_graph", "strong_components"]
 
@@ -60,6 +63,8 @@ def dependency_graph(
     For inspection and cross-checks (``nx.condensation`` of it gives the same blocks as
     :func:`blt`).  Unknowns matched to no equation of ``eqs`` are treated as inputs.
     """
+    import networkx as nx
+
     eq_list = sorted(set(eqs))
     deps = _dependencies(incidence, eq_match, eq_list, unknown)
     g = nx.DiGraph()
@@ -217,7 +222,8 @@ def blt(
     by_comp = np.argsort(comp, kind="stable")  # ascending within a component
     starts = np.searchsorted(comp[by_comp], np.arange(n_comp + 1)).tolist()
     order = by_comp.tolist()
-    members = [order[starts[k]:starts[k + 1]] for k in range(n_comp)]
+    # component k is order[starts[k]:starts[k + 1]]; its smallest equation comes first
+    first = [order[a] for a in starts[:-1]]
     # Kahn's algorithm on the condensation, heap keyed by the smallest equation of a block
     # (the same order as nx.lexicographical_topological_sort on nx.condensation).
     ci, cj = comp[user], comp[used]
@@ -227,17 +233,25 @@ def blt(
     by_src = np.argsort(cj, kind="stable")
     succ = ci[by_src].tolist()
     sptr = np.searchsorted(cj[by_src], np.arange(n_comp + 1)).tolist()
-    heap = [(members[k][0], k) for k in range(n_comp) if indeg[k] == 0]
+    heap = [(first[k], k) for k in range(n_comp) if indeg[k] == 0]
     heapq.heapify(heap)
+    heappop, heappush = heapq.heappop, heapq.heappush
     out: list[Block] = []
+    append = out.append
+    for_all = eq_list[0] == 0 and eq_list[-1] == n - 1   # eq_list is range(n)
     while heap:
-        _, k = heapq.heappop(heap)
-        blk = [eq_list[i] for i in members[k]]
-        out.append(Block(eqs=blk, vars=[eq_match[e] for e in blk]))
+        _, k = heappop(heap)
+        a, b = starts[k], starts[k + 1]
+        if b - a == 1:   # most blocks: one equation (no lists built to be copied)
+            e = order[a] if for_all else eq_list[order[a]]
+            append(Block([e], [eq_match[e]]))
+        else:
+            blk = [eq_list[i] for i in order[a:b]]
+            append(Block(blk, [eq_match[e] for e in blk]))
         for k2 in succ[sptr[k]:sptr[k + 1]]:
             indeg[k2] -= 1
             if indeg[k2] == 0:
-                heapq.heappush(heap, (members[k2][0], k2))
+                heappush(heap, (first[k2], k2))
     return out
 
 

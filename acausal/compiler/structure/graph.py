@@ -29,7 +29,7 @@ from acausal.compiler.frontend.flat import FlatEquation, FlatSystem, FlatVariabl
 from acausal.compiler.structure.bipartite import UNMATCHED, Structure
 from acausal.compiler.structure.diagnostics import SingularContext, check_pantelides_regular
 from acausal.compiler.structure.references import floating_message, floating_networks
-from acausal.compiler.symbolic.linear import LinearInfo, analyse, depends, take
+from acausal.compiler.symbolic.linear import LinearInfo, analyse, column, depends, take
 from acausal.compiler.symbolic.solve import (
     INVERTIBLE,
     LINEAR_CONSTANT,
@@ -49,6 +49,37 @@ from acausal.errors import (
 )
 
 
+class _CoefficientColumn:
+    """The coefficient column of a graph's linear analysis, its keys ``(eq, var)`` in its
+    order and the entries split from it (what :attr:`SymbolicGraph.coef` holds for those
+    keys until a pass replaces one)."""
+
+    __slots__ = ("column", "keys", "entries", "_at")
+
+    def __init__(self, column: ca.SX, keys: list[tuple[int, int]], entries: list[ca.SX]
+                 ) -> None:
+        self.column = column
+        self.keys = keys
+        self.entries = entries
+        self._at: dict[tuple[int, int], int] | None = None
+
+    def positions(self, coef: dict[tuple[int, int], ca.SX],
+                  keys: Sequence[tuple[int, int]]) -> list[int] | None:
+        """The positions of ``keys`` in the column, or None if one of them is not in it or
+        ``coef`` holds another expression for it now."""
+        if self._at is None:
+            self._at = dict(zip(self.keys, range(len(self.keys))))
+        at = self._at
+        entries = self.entries
+        out = []
+        for k in keys:
+            i = at.get(k)
+            if i is None or coef.get(k) is not entries[i]:
+                return None
+            out.append(i)
+        return out
+
+
 @dataclass
 class SymbolicGraph:
     """A :class:`Structure` plus the expressions behind it."""
@@ -66,6 +97,8 @@ class SymbolicGraph:
     reduced: AliasResult | None = None   # for the provenance of equations in messages
     #: unknowns each coefficient depends on, for the edges whose coefficient depends on any
     coef_deps: dict[tuple[int, int], list[int]] = field(default_factory=dict)
+    #: the column the linear analysis split :attr:`coef` from (see :meth:`coefficient_column`)
+    coef_source: _CoefficientColumn | None = field(default=None, repr=False, compare=False)
 
     def copy(self) -> SymbolicGraph:
         """A graph that can be changed without changing this one (expressions are shared:
@@ -73,7 +106,20 @@ class SymbolicGraph:
         return SymbolicGraph(self.structure.copy(), list(self.symbols), list(self.variables),
                              list(self.residuals), list(self.origins), dict(self.coef),
                              dict(self.kinds), self.t, self.variable_coefficients,
-                             self.param_zero, self.reduced, dict(self.coef_deps))
+                             self.param_zero, self.reduced, dict(self.coef_deps),
+                             self.coef_source)
+
+    def coefficient_column(self, keys: Sequence[tuple[int, int]]) -> ca.SX:
+        """The coefficients ``coef[(eq, var)]`` of ``keys`` as one column: one indexing of
+        the column the graph's linear analysis split them from while each is still the entry
+        it made (a pass may have replaced some since), instead of a conversion of every
+        scalar into CasADi; else joined from :attr:`coef`."""
+        src = self.coef_source
+        if src is not None and len(keys):
+            at = src.positions(self.coef, keys)
+            if at is not None:
+                return take(src.column, at)
+        return column([self.coef[k] for k in keys])
 
     # -- SymbolicHooks --------------------------------------------------------------------
 
@@ -133,7 +179,7 @@ class SymbolicGraph:
         cand = sorted(set(vs) | set(dvs))
         U = ca.vertcat(*[self.symbols[v] for v in cand])
         info = analyse(dr, U, self.t)
-        inc, solv, coefs, kinds, deps = _edges(info, [dr], self.symbols,
+        inc, solv, coefs, kinds, deps, _ = _edges(info, [dr], self.symbols,
                                                np.array(cand, dtype=np.int64),
                                                self.variable_coefficients, self.param_zero,
                                                _start_values([self.variables[v]
@@ -253,7 +299,8 @@ def _edges(info: LinearInfo, residuals: list[ca.SX], symbols: list[ca.SX],
     nonlinear occurrences are examined one by one (for a unique inverse). ``start`` holds
     the start values of the unknowns of the analysis (aligned with ``var_of_col``), at
     which a variable coefficient must not vanish; ``unknowns`` their symbols as one column,
-    when the caller has it.
+    when the caller has it. Also returns the column the coefficients were split from
+    (:class:`_CoefficientColumn`).
     """
     p = info.indptr
     n_eq = len(p) - 1
@@ -298,7 +345,10 @@ def _edges(info: LinearInfo, residuals: list[ca.SX], symbols: list[ca.SX],
     solv = [sv[sp[e]:sp[e + 1]] for e in range(n_eq)]
     keys = list(zip(row[sk].tolist(), gvar[sk].tolist()))
     kind_of = dict(zip(keys, kinds[sk].tolist()))
-    coefs = dict(zip(keys, ca.vertsplit(take(info.coef_vec, sk)) if len(sk) else []))
+    col = take(info.coef_vec, sk) if len(sk) else ca.SX(0, 1)
+    entries = ca.vertsplit(col) if len(sk) else []
+    coefs = dict(zip(keys, entries))
+    source = _CoefficientColumn(col, keys, entries) if len(coefs) == len(keys) else None
     # which unknowns each coefficient depends on (every edge, solvable or not): the block
     # linearity of the causal plan is read from these
     deps: dict[tuple[int, int], list[int]] = {}
@@ -307,7 +357,7 @@ def _edges(info: LinearInfo, residuals: list[ca.SX], symbols: list[ca.SX],
     rl, gvl = row.tolist(), gl
     for k in np.flatnonzero(np.diff(dp) > 0).tolist():
         deps[(rl[k], gvl[k])] = dep_var[dp[k]:dp[k + 1]]
-    return inc, solv, coefs, kind_of, deps
+    return inc, solv, coefs, kind_of, deps, source
 
 
 class CoefficientTest:
@@ -325,7 +375,7 @@ class CoefficientTest:
 
     def __init__(self, p_syms: list[ca.SX], p_values: list[float], t: ca.SX,
                  inputs: Sequence[ca.SX] = (), discrete: Sequence[ca.SX] = ()) -> None:
-        self.P = ca.vertcat(*p_syms) if p_syms else ca.SX(0, 1)
+        self.P = column(p_syms)
         self.p_values = list(p_values)
         self.U = ca.vertcat(*inputs, *discrete) if len(inputs) or len(discrete) \
             else ca.SX(0, 1)
@@ -373,7 +423,7 @@ class CoefficientTest:
         inputs = [unknowns, self.P, self.U, self.t]
         f = ca.Function("coef", inputs, [col], {"allow_free": True})
         if f.has_free():  # symbols of none of these kinds count as 0
-            inputs.append(ca.vertcat(*f.free_sx()))
+            inputs.append(column(f.free_sx()))
             f = ca.Function("coef", inputs, [col])
         args = [start, self.p_values, np.zeros(self.U.numel()), 0.0,
                 np.zeros(inputs[-1].numel())][:len(inputs)]
@@ -428,14 +478,14 @@ def build_graph(reduced: AliasResult, t: ca.SX, *, variable_coefficients: bool =
     U = reduced.unknown_vector()
     R = reduced.residual_vector()
     info = analyse(R, U, t, pattern=reduced.incidence())
-    inc, solv, coefs, kinds, deps = _edges(info, residuals, symbols,
+    inc, solv, coefs, kinds, deps, source = _edges(info, residuals, symbols,
                                            np.arange(len(symbols)), variable_coefficients,
                                            param_zero, _start_values(variables), U)
     eq_names = EquationNames(origins)
     struct = Structure(len(variables), inc, solv, var_to_diff, [UNMATCHED] * len(residuals),
                        names, eq_names)
     return SymbolicGraph(struct, symbols, variables, residuals, origins, coefs, kinds, t,
-                         variable_coefficients, param_zero, reduced, deps)
+                         variable_coefficients, param_zero, reduced, deps, source)
 
 
 def start_value(var: FlatVariable) -> float:

@@ -48,6 +48,7 @@ of another structure.
 from __future__ import annotations
 
 import heapq
+import itertools
 from dataclasses import dataclass, field
 from fractions import Fraction
 from math import gcd, lcm
@@ -298,28 +299,44 @@ def _factor(x: ca.SX, known: set[int] | None) -> bool:
 
 def _peel(linear: dict[int, list[int]], cat: list[int]) -> list[int]:
     """Drop, repeatedly, each row holding a non-state variable that no other remaining row
-    holds: no combination containing it can cancel that variable. Returns the core rows."""
-    col: dict[int, set[int]] = {}
-    for e, row in linear.items():
-        for v in row:
-            if cat[v] != STATE:
-                col.setdefault(v, set()).add(e)
-    alive = set(linear)
-    stack = sorted(v for v, rows in col.items() if len(rows) == 1)
+    holds: no combination containing it can cancel that variable. Returns the core rows.
+
+    Each non-state variable keeps the number of remaining rows holding it and the sum of
+    their indices, built with numpy from the rows at once: when the number falls to one,
+    the sum is that row (a set of rows per variable, a Python object per occurrence, cost
+    most of this). The variables are peeled in the same order as with the sets (a stack
+    started from the variables held once, in ascending order). A row holds a variable
+    once (the rows are incidence rows)."""
+    if not linear:
+        return []
+    eqs = list(linear)
+    lens = np.fromiter(map(len, linear.values()), dtype=np.int64, count=len(eqs))
+    var = np.fromiter(itertools.chain.from_iterable(linear.values()), dtype=np.int64,
+                      count=int(lens.sum()))
+    row = np.repeat(np.asarray(eqs, dtype=np.int64), lens)
+    n = len(cat)
+    keep = np.asarray(cat, dtype=np.int64)[var] != STATE if len(var) else np.zeros(0, bool)
+    count_a = np.bincount(var[keep], minlength=n)
+    sum_a = np.bincount(var[keep], weights=row[keep], minlength=n)   # exact below 2**53
+    count = count_a.tolist()
+    total = sum_a.astype(np.int64).tolist()
+    stack = np.flatnonzero(count_a == 1).tolist()
+    removed: set[int] = set()
     while stack:
         v = stack.pop()
-        rows = col[v]
-        if len(rows) != 1:
+        if count[v] != 1:
             continue
-        e = rows.pop()
-        alive.discard(e)
+        e = total[v]
+        count[v] = 0
+        total[v] = 0
+        removed.add(e)
         for u in linear[e]:
             if u != v and cat[u] != STATE:
-                ru = col[u]
-                ru.discard(e)
-                if len(ru) == 1:
+                count[u] -= 1
+                total[u] -= e
+                if count[u] == 1:
                     stack.append(u)
-    return sorted(alive)
+    return sorted(e for e in eqs if e not in removed)
 
 
 class _Elimination:

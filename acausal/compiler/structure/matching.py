@@ -77,15 +77,24 @@ def maximum_matching(
         var_match = list(initial[1])
     eq_list = _selected_eqs(n_eqs, eqs)
     adj: Sequence[Sequence[int]]
-    if var_allowed is None and eqs is None:
+    if eqs is None or len(eq_list) == n_eqs:   # every equation takes part
         adj = incidence
     else:
         empty: list[int] = []
         rows: list[Sequence[int]] = [empty] * n_eqs
         for e in eq_list:
-            rows[e] = (incidence[e] if var_allowed is None
-                       else [v for v in incidence[e] if var_allowed[v]])
+            rows[e] = incidence[e]
         adj = rows
+    # The variables not allowed are not filtered out of the rows (a copy of every row):
+    # they are matched to a stand-in equation ``blocked`` for the search, which no equation
+    # can take them from (its layer is never the next one), and given back their own
+    # matching at the end. The search sees exactly the allowed variables, in row order.
+    blocked = n_eqs
+    held: list[tuple[int, int]] = []
+    if var_allowed is not None:
+        held = [(v, var_match[v]) for v in range(n_vars) if not var_allowed[v]]
+        for v, _ in held:
+            var_match[v] = blocked
 
     # Greedy warm start: usually matches almost everything of a physical model.
     free: list[int] = []
@@ -98,13 +107,15 @@ def maximum_matching(
                 eq_match[e] = v
                 break
         else:
-            if adj[e]:
+            if adj[e] and (not held or any(var_allowed[v] for v in adj[e])):
                 free.append(e)
     if not free:
+        for v, m in held:
+            var_match[v] = m
         return eq_match, var_match
 
     inf = n_eqs + 1
-    dist = [inf] * n_eqs
+    dist = [inf] * n_eqs + [-1]   # (the stand-in's layer: never reached, never next)
     ptr = [0] * n_eqs
     while free:
         # BFS layering from the free equations, stopping at the first layer with a free var.
@@ -178,6 +189,8 @@ def maximum_matching(
         if not augmented_any:
             break
         free = [e for e in free if eq_match[e] == UNMATCHED]
+    for v, m in held:
+        var_match[v] = m
     return eq_match, var_match
 
 

@@ -10,6 +10,7 @@ symbolic work would dominate the structural passes.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import cached_property
 
 import casadi as ca
@@ -26,12 +27,44 @@ def _csr(sp: ca.Sparsity) -> tuple[np.ndarray, np.ndarray]:
             np.asarray(spt.row(), dtype=np.int64))
 
 
+def unique(x: np.ndarray) -> np.ndarray:
+    """The distinct values of the integer array ``x``, ascending: ``np.unique(x)`` by one
+    sort (numpy 2.4's ``np.unique`` of values alone hashes them, about 15 times slower on
+    integer arrays of 10^3 to 10^5 entries)."""
+    v = np.sort(np.asarray(x).ravel())
+    if len(v) < 2:
+        return v
+    return v[np.concatenate(([True], v[1:] != v[:-1]))]
+
+
+def column(exprs: Sequence[ca.SX]) -> ca.SX:
+    """The scalars ``exprs`` (each 1x1, a structural zero included) as one column: what
+    ``vertcat(*exprs)`` gives, built as a row reshaped (``vertcat`` joins transposed copies
+    of the elements, about a tenth more time for a column of 10^5 scalars; the row is
+    joined directly, and the reshape of a row to a column keeps its nonzeros in order).
+    A list that does not join into one row (columns) goes through ``vertcat``."""
+    if not len(exprs):
+        return ca.SX(0, 1)
+    try:
+        row = ca.horzcat(*exprs)
+    except RuntimeError:  # columns of different lengths
+        return ca.vertcat(*exprs)
+    if row.shape == (1, len(exprs)):
+        return ca.reshape(row, len(exprs), 1)
+    return ca.vertcat(*exprs)
+
+
 def take(col: ca.SX, idx) -> ca.SX:
     """Elements ``idx`` (a list or integer array) of the column ``col``, as a column.
 
-    (``col[list]`` would give a row when ``col`` is 1x1.)
+    (``col[list]`` would give a row when ``col`` is 1x1.) A dense column of more than one
+    row is read by its nonzeros (``get_nz``: the same elements, without the row/column
+    index mapping of ``col[list, 0]``, a third cheaper on long columns).
     """
-    return col[np.asarray(idx, dtype=np.int64).tolist(), 0]
+    ix = np.asarray(idx, dtype=np.int64).tolist()
+    if col.size1() > 1 and col.size2() == 1 and col.is_dense():
+        return col.get_nz(False, ix)
+    return col[ix, 0]
 
 
 def depends(exprs: ca.SX, syms: ca.SX) -> np.ndarray:
@@ -48,23 +81,34 @@ def constant_values(exprs: ca.SX) -> tuple[np.ndarray, np.ndarray]:
 
     One dependency sweep over all free symbols and one numeric evaluation replace a Python
     ``is_constant``/``float`` call per element. An expression free of symbols is a constant:
-    CasADi folds operations on constants when it builds them.
+    CasADi folds operations on constants when it builds them. The sweep is a forward
+    sparsity sweep of the evaluating function itself, seeded on all its inputs at once (an
+    MX call of it: ``which_depends`` would build a second function of the whole graph).
     """
     n = exprs.numel()
     if n == 0:
         return np.zeros(0, dtype=bool), np.zeros(0)
     f = ca.Function("constants", [], [exprs], {"allow_free": True})
     if not f.has_free():
-        return np.ones(n, dtype=bool), np.asarray(ca.evalf(exprs), dtype=float).ravel()
-    free = ca.vertcat(*f.free_sx())
-    is_const = ~depends(exprs, free)
+        return np.ones(n, dtype=bool), np.asarray(f.call([])[0], dtype=float).ravel()
+    free = column(f.free_sx())
+    g = ca.Function("constants", [free], [exprs])
+    z = ca.MX.sym("z")
+    seeded = ca.Function("seeded", [z], [g(ca.repmat(z, free.numel(), 1))])
+    is_const = np.diff(np.asarray(seeded.sparsity_jac(0, 0).T.colind(), dtype=np.int64)) == 0
     values = np.full(n, np.nan)
     if is_const.any():
-        g = ca.Function("constants", [free], [exprs])
         with np.errstate(all="ignore"):
             vals = np.asarray(g(np.zeros(free.numel())), dtype=float).ravel()
         values[is_const] = vals[is_const]
     return is_const, values
+
+
+def _mask_rows(indptr: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Which entries of a CSR pattern (row pointer ``indptr``) are in the rows ``rows``."""
+    sel = np.zeros(len(indptr) - 1, dtype=bool)
+    sel[rows] = True
+    return np.repeat(sel, np.diff(indptr))
 
 
 class LinearInfo:
@@ -77,6 +121,11 @@ class LinearInfo:
     dep_indptr[k+1]]`` (none: a constant or parameter expression). ``offset`` is the residual
     at zero unknowns, with ``offset_is_const``/``offset_value``/``offset_time`` likewise.
 
+    The offsets are worked out when one of them is first read (from ``residuals``,
+    ``unknowns`` and ``t`` given instead of them): alias elimination reads them, the graph
+    does not, and at 10^5 equations they are a substitution, two functions and a dependency
+    sweep of the whole system.
+
     List form (``rows``, ``coef_const``), built on first use: ``rows[e]`` lists ``(v, k)``
     pairs, equation ``e`` contains unknown ``v`` with coefficient index ``k``;
     ``coef_const[k]`` is the constant value or None.
@@ -84,9 +133,12 @@ class LinearInfo:
 
     def __init__(self, indptr: np.ndarray, cols: np.ndarray, coef_vec: ca.SX,
                  coef_is_const: np.ndarray, coef_value: np.ndarray, dep_indptr: np.ndarray,
-                 dep_cols: np.ndarray, coef_time: np.ndarray, offset: ca.SX,
-                 offset_is_const: np.ndarray, offset_value: np.ndarray,
-                 offset_time: np.ndarray) -> None:
+                 dep_cols: np.ndarray, coef_time: np.ndarray,
+                 offset: ca.SX | None = None, offset_is_const: np.ndarray | None = None,
+                 offset_value: np.ndarray | None = None,
+                 offset_time: np.ndarray | None = None, *,
+                 residuals: ca.SX | None = None, unknowns: ca.SX | None = None,
+                 t: ca.SX | None = None) -> None:
         self.indptr = indptr
         self.cols = cols
         self.coef_vec = coef_vec
@@ -95,10 +147,68 @@ class LinearInfo:
         self.dep_indptr = dep_indptr
         self.dep_cols = dep_cols
         self.coef_time = coef_time
-        self.offset = offset
-        self.offset_is_const = offset_is_const
-        self.offset_value = offset_value
-        self.offset_time = offset_time
+        if offset is not None:
+            if offset_is_const is None or offset_value is None or offset_time is None:
+                raise ValueError("LinearInfo: an offset needs its offset_is_const, "
+                                 "offset_value and offset_time")
+            self.__dict__["_offsets"] = (offset, offset_is_const, offset_value, offset_time)
+        elif residuals is None or unknowns is None or t is None:
+            raise ValueError("LinearInfo: give the offsets or the residuals, unknowns and t "
+                             "they are computed from")
+        self._source = (residuals, unknowns, t)
+
+    @cached_property
+    def _offsets(self) -> tuple[ca.SX, np.ndarray, np.ndarray, np.ndarray]:
+        out = self._offsets_of(None)
+        self._source = (None, None, None)
+        return out
+
+    def offsets(self, rows: np.ndarray | None = None
+                ) -> tuple[ca.SX, np.ndarray, np.ndarray, np.ndarray]:
+        """``offset``, ``offset_is_const``, ``offset_value`` and ``offset_time`` of the
+        equations ``rows`` (ascending; None: all): of these only, when the offsets of all
+        were not needed yet (the same expressions: each residual at zero unknowns is what
+        it is whatever else is substituted in the same call)."""
+        if rows is None or "_offsets" in self.__dict__:
+            full = self._offsets
+            return full if rows is None else (take(full[0], rows), *(a[rows] for a in full[1:]))
+        return self._offsets_of(np.asarray(rows, dtype=np.int64))
+
+    def _offsets_of(self, rows: np.ndarray | None
+                    ) -> tuple[ca.SX, np.ndarray, np.ndarray, np.ndarray]:
+        """The offsets of ``rows`` (None: all), substituting zero for the unknowns those
+        rows contain only (the cost of a substitution grows with its symbols)."""
+        residuals, unknowns, t = self._source
+        cols = self.cols
+        if rows is not None:
+            if not len(rows):
+                return ca.SX(0, 1), np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0, bool)
+            residuals = take(residuals, rows)
+            cols = cols[_mask_rows(self.indptr, rows)]
+        # (no unknown in them: all of them, as a substitution also copies the expressions)
+        syms = take(unknowns, unique(cols)) if len(cols) else unknowns
+        offset = (ca.substitute(residuals, syms, ca.DM.zeros(syms.numel()))
+                  if syms.numel() else residuals)
+        is_const, value = constant_values(offset)
+        on_time = depends(offset, t) if offset.numel() else np.zeros(0, dtype=bool)
+        return offset, is_const, value, on_time
+
+    @property
+    def offset(self) -> ca.SX:
+        """The residuals at zero unknowns (a column)."""
+        return self._offsets[0]
+
+    @property
+    def offset_is_const(self) -> np.ndarray:
+        return self._offsets[1]
+
+    @property
+    def offset_value(self) -> np.ndarray:
+        return self._offsets[2]
+
+    @property
+    def offset_time(self) -> np.ndarray:
+        return self._offsets[3]
 
     @property
     def n_eq(self) -> int:
@@ -197,7 +307,7 @@ def _jacobian_nonzeros(residuals: ca.SX, unknowns: ca.SX, indptr: np.ndarray,
         stop = min(max(stop, start + 1), n_eq)
         a, b = int(indptr[start]), int(indptr[stop])
         if b > a:
-            local = np.unique(cols[a:b])
+            local = unique(cols[a:b])
             J = ca.jacobian(residuals[start:stop], take(unknowns, local))
             pi, pc = _csr(J.sparsity())
             want_pi, want_pc = indptr[start:stop + 1] - a, np.searchsorted(local, cols[a:b])
@@ -215,8 +325,8 @@ def _jacobian_nonzeros(residuals: ca.SX, unknowns: ca.SX, indptr: np.ndarray,
 def analyse(residuals: ca.SX, unknowns: ca.SX, t: ca.SX,
             pattern: tuple[np.ndarray, np.ndarray] | None = None) -> LinearInfo:
     """Jacobian-based incidence/coefficients of ``residuals`` w.r.t. ``unknowns``
-    (``pattern``: their CSR incidence, when the caller has it already)."""
-    n_eq = residuals.numel()
+    (``pattern``: their CSR incidence, when the caller has it already); the offsets are
+    computed on first use (see :class:`LinearInfo`)."""
     n_var = unknowns.numel()
     indptr, cols = pattern if pattern is not None else sparsity(residuals, unknowns)
     nz = _jacobian_nonzeros(residuals, unknowns, indptr, cols) if len(cols) else ca.SX(0, 1)
@@ -230,13 +340,14 @@ def analyse(residuals: ca.SX, unknowns: ca.SX, t: ca.SX,
     if len(varying):
         nzv = take(nz, varying)
         if n_var:
-            vp, vc = sparsity(nzv, unknowns)
+            # a coefficient of row e can only contain the unknowns of row e: the sweep is
+            # w.r.t. those (one input per unknown of the system would cost more than it)
+            row = np.repeat(np.arange(len(indptr) - 1), np.diff(indptr))[varying]
+            local = unique(cols[_mask_rows(indptr, row)])
+            vp, vc = sparsity(nzv, take(unknowns, local))
             dep_count[varying] = np.diff(vp)
-            dep_cols = vc
+            dep_cols = local[vc]
         coef_time[varying] = depends(nzv, t)
     dep_indptr = np.concatenate(([0], np.cumsum(dep_count)))
-    offset = ca.substitute(residuals, unknowns, ca.DM.zeros(n_var)) if n_var else residuals
-    offset_is_const, offset_value = constant_values(offset)
-    offset_time = depends(offset, t) if n_eq else np.zeros(0, dtype=bool)
     return LinearInfo(indptr, cols, nz, coef_is_const, coef_value, dep_indptr, dep_cols,
-                      coef_time, offset, offset_is_const, offset_value, offset_time)
+                      coef_time, residuals=residuals, unknowns=unknowns, t=t)
