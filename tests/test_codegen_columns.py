@@ -96,10 +96,12 @@ def test_assignment_column_keeps_the_order_of_mixed_kinds():
     """A nonlinear assignment before an affine one: x1 from exp(x1) = x0 (log x0) first,
     then x0 = 4 (by hand); the column is in the order of the assignments."""
     x0, x1 = ca.SX.sym("x0"), ca.SX.sym("x1")
+    coef = {(1, 0): ca.SX(1)}
     g = types.SimpleNamespace(
         residuals=[ca.exp(x1) - x0, x0 - 4], symbols=[x0, x1],
         kinds={(1, 0): LINEAR_CONSTANT, (0, 1): "invertible"},
-        coef={(1, 0): ca.SX(1)}, solve_for=lambda e, v: ca.log(x0))
+        coef=coef, coefficient_column=lambda keys: ca.vertcat(*[coef[k] for k in keys]),
+        solve_for=lambda e, v: ca.log(x0))
     col = assignment_column(g, [(0, 1), (1, 0)])
     assert col.shape == (2, 1)
     f = ca.Function("f", [x0], [col])

@@ -38,10 +38,11 @@ def test_each_equation_keeps_the_other_assigned_variables():
     in terms of the other unknown (x0 = 1 - 2 x1, x1 = (x0 + k) / 3). Zeroing both unknowns
     in both equations at once, the naive vectorisation, would give x0 = 1 and x1 = k / 3."""
     x0, x1, k = ca.SX.sym("x0"), ca.SX.sym("x1"), ca.SX.sym("k")
+    coef = {(0, 0): ca.SX(1), (1, 1): ca.SX(3)}
     g = types.SimpleNamespace(
         residuals=[x0 + 2 * x1 - 1, 3 * x1 - x0 - k], symbols=[x0, x1],
         kinds={(0, 0): LINEAR_CONSTANT, (1, 1): LINEAR_PARAMETER},
-        coef={(0, 0): ca.SX(1), (1, 1): ca.SX(3)},
+        coef=coef, coefficient_column=lambda keys: ca.vertcat(*[coef[q] for q in keys]),
         solve_for=lambda e, v: pytest.fail("affine equations are not solved one by one"))
     sol = solve_assignments(g, [(0, 0), (1, 1)])
     f = ca.Function("f", [x0, x1, k], sol)
@@ -54,10 +55,12 @@ def test_nonlinear_assignments_go_through_solve_for():
     """An assignment of another kind (an inverted equation) is left to ``solve_for``, in its
     place among the others."""
     x0, x1 = ca.SX.sym("x0"), ca.SX.sym("x1")
+    coef = {(0, 0): ca.SX(1)}
     g = types.SimpleNamespace(
         residuals=[x0 - 4, ca.exp(x1) - x0], symbols=[x0, x1],
         kinds={(0, 0): LINEAR_CONSTANT, (1, 1): "invertible"},
-        coef={(0, 0): ca.SX(1)}, solve_for=lambda e, v: ca.log(x0))
+        coef=coef, coefficient_column=lambda keys: ca.vertcat(*[coef[q] for q in keys]),
+        solve_for=lambda e, v: ca.log(x0))
     sol = solve_assignments(g, [(0, 0), (1, 1)])
     assert float(ca.evalf(sol[0])) == 4.0
     assert ca.is_equal(sol[1], ca.log(x0), 2)

@@ -31,7 +31,7 @@ from acausal.compiler.gc_pause import gc_paused
 from acausal.compiler.structure.causal import CausalSystem
 from acausal.compiler.structure.graph import SymbolicGraph, located_equation, start_value
 from acausal.compiler.symbolic.external import substitute_forward
-from acausal.compiler.symbolic.linear import take
+from acausal.compiler.symbolic.linear import column, stack, take
 from acausal.compiler.symbolic.solve import LINEAR_CONSTANT, LINEAR_PARAMETER, LINEAR_VARIABLE
 from acausal.errors import ModelDefinitionError
 from acausal.problem import DAEProblem, ScalarOutputs, StructureConditions
@@ -76,8 +76,8 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
     assigned_defs = assignment_column(g, assignments, sym_col,
                                       unknowns.numel() if unknowns is not None else 0)
 
-    x = _pick(sym_col, states) if states else ca.SX(0, 1)
-    z = _pick(sym_col, z_idx) if z_idx else ca.SX(0, 1)
+    x = take(sym_col, states) if states else ca.SX(0, 1)
+    z = take(sym_col, z_idx) if z_idx else ca.SX(0, 1)
     params = list(flat.parameters)
     n_params = len(params)
     p_syms, p_names, p_values, p_lo, p_hi, p_units = _parameter_fields(params)
@@ -124,7 +124,7 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
     all_syms = sym_col if len(g.symbols) == s.n_vars else sym_col[:s.n_vars, 0]
     p_at = [at for _, _, at in added]
     # (all of p in order, the common case: p itself, not a slice of every entry)
-    p_out = (p if p_at == list(range(len(p_syms))) else _pick(p, p_at) if p_at
+    p_out = (p if p_at == list(range(len(p_syms))) else take(p, p_at) if p_at
              else ca.SX(0, 1))
     # the parts travel as columns, each one object through the substitution: a Python list
     # of CasADi scalars costs a conversion per element each way (seconds at 10^5 outputs)
@@ -136,20 +136,20 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
         # of the states taken from them: the same entries as substituting every output,
         # without the states and parameters passing through the substitution's function
         # (most of its cost is building that function, per output).
-        asg = _pick(sym_col, assigned_vars)
+        asg = take(sym_col, assigned_vars)
         asg_c, alg_c, el_c, init_c, ev_c = substitute_forward(
             [asg], [assigned_defs],
-            [asg, _residual_column(g, alg), eliminated, _column(init_res), _column(ev_exprs)])
+            [asg, _residual_column(g, alg), eliminated, column(init_res), column(ev_exprs)])
         vars_c = ca.SX(all_syms)   # a copy: all_syms may be alias elimination's column
         vars_c.nz[assigned_vars] = asg_c
-        ode_c = _pick(vars_c, ode) if ode else ca.SX(0, 1)
-        out_c = _stack([vars_c, el_c, p_out])
+        ode_c = take(vars_c, ode) if ode else ca.SX(0, 1)
+        out_c = stack([vars_c, el_c, p_out])
     else:
-        out_col = _stack([all_syms, eliminated, p_out])
-        exprs = [_pick(sym_col, ode) if ode else ca.SX(0, 1), _residual_column(g, alg),
-                 out_col, _column(init_res), _column(ev_exprs)]
+        out_col = stack([all_syms, eliminated, p_out])
+        exprs = [take(sym_col, ode) if ode else ca.SX(0, 1), _residual_column(g, alg),
+                 out_col, column(init_res), column(ev_exprs)]
         if assignments and sum(e.numel() for e in exprs):
-            exprs = substitute_forward([_pick(sym_col, assigned_vars)], [assigned_defs], exprs)
+            exprs = substitute_forward([take(sym_col, assigned_vars)], [assigned_defs], exprs)
         ode_c, alg_c, out_c, init_c, ev_c = exprs
     ev_e = _split(ev_c)
     outputs = ScalarOutputs(zip(out_names + [name for name, _, _ in added], _split(out_c)))
@@ -291,28 +291,27 @@ def assignment_column(g: SymbolicGraph, assignments: Sequence[tuple[int, int]],
         eqs = [assignments[k][0] for k in linear]
         vs = [assignments[k][1] for k in linear]
         res, sliced = _residuals(g, eqs)
-        var = (_pick(symbols, vs) if symbols is not None
+        var = (take(symbols, vs) if symbols is not None
                else ca.vertcat(*[g.symbols[v] for v in vs]))
         keys = [assignments[k] for k in linear]
         # one indexing of the column the graph split its coefficients from, where it keeps
         # it (SymbolicGraph.coefficient_column), instead of a conversion of every scalar
-        joined = getattr(g, "coefficient_column", None)
-        coef = joined(keys) if joined is not None else ca.vertcat(*[g.coef[k] for k in keys])
+        coef = g.coefficient_column(keys)
         pattern = _kept_pattern(g, eqs, vs, kept) if sliced else None
         classes = _colour_pattern(len(linear), *(
             pattern if pattern is not None else _dependency_pattern(g, eqs, res, var)))
-        zeroed = _stack([ca.substitute(_pick(res, rows), _pick(var, rows), ca.SX.zeros(len(rows)))
+        zeroed = stack([ca.substitute(take(res, rows), take(var, rows), ca.SX.zeros(len(rows)))
                          for rows in classes])
         if len(classes) > 1:  # back to the order of ``linear``
-            zeroed = _pick(zeroed, np.argsort(np.concatenate(classes), kind="stable"))
+            zeroed = take(zeroed, np.argsort(np.concatenate(classes), kind="stable"))
         parts.append(-zeroed / coef)
     if other:
         parts.append(ca.vertcat(*[g.solve_for(*assignments[k]) for k in other]))
     if not parts:
         return ca.SX(0, 1)
-    col = _stack(parts)
+    col = stack(parts)
     if linear and other:  # entry i of col is assignment (linear + other)[i]
-        col = _pick(col, np.argsort(np.array(linear + other), kind="stable"))
+        col = take(col, np.argsort(np.array(linear + other), kind="stable"))
     return col
 
 
@@ -374,7 +373,7 @@ def _dependency_pattern(g: SymbolicGraph, eqs: list[int], res: ca.SX, var: ca.SX
         return np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64)
     rows_all, cols_all = [], []
     for part in (np.setdiff1d(np.arange(len(eqs)), dense), dense):
-        r, c = ca.jacobian_sparsity(_pick(res, part), var).get_triplet()
+        r, c = ca.jacobian_sparsity(take(res, part), var).get_triplet()
         rows_all.append(part[np.asarray(r, dtype=np.int64)])
         cols_all.append(np.asarray(c, dtype=np.int64))
     return np.concatenate(rows_all), np.concatenate(cols_all)
@@ -405,8 +404,8 @@ def _symbol_column(g: SymbolicGraph, unknowns: ca.SX | None | bool = False) -> c
     col = _alias_unknowns(g) if unknowns is False else unknowns
     if col is not None:
         n = col.numel()
-        return col if n == len(g.symbols) else _stack([col, _column(g.symbols[n:])])
-    return _column(g.symbols)
+        return col if n == len(g.symbols) else stack([col, column(g.symbols[n:])])
+    return column(g.symbols)
 
 
 def _residual_column(g: SymbolicGraph, eqs: list[int]) -> ca.SX:
@@ -428,45 +427,8 @@ def _residuals(g: SymbolicGraph, eqs: list[int]) -> tuple[ca.SX, bool]:
         if all(e < n and g.residuals[e] is kept[e].residual for e in eqs):
             col = red.residual_vector()
             if col.numel() == n:
-                return _pick(col, eqs), True
-    return _column([g.residuals[e] for e in eqs]), False
-
-
-def _column(exprs: list[ca.SX]) -> ca.SX:
-    """``vertcat`` of the expressions (an empty column for none)."""
-    return ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
-
-
-def _stack(parts: Sequence[ca.SX]) -> ca.SX:
-    """``vertcat`` of columns, written into one dense column by slices of its nonzeros.
-
-    CasADi concatenates vertically by transposing every part, concatenating the rows and
-    transposing back: several copies of every entry and new patterns of the full length,
-    6 to 7 times the cost of one copy and more per entry the longer the column (0.1 s for
-    the 150k outputs of a ladder of 10^4 stages, 0.6 s at 10^6 entries). The entries are
-    the same nodes (so the functions built from them are the same); parts that are not
-    dense columns are concatenated by CasADi."""
-    parts = [x for x in parts if x.numel()]
-    if not parts:
-        return ca.SX(0, 1)
-    if len(parts) == 1 or not all(x.size2() == 1 and x.is_dense() for x in parts):
-        return ca.vertcat(*parts)
-    col = ca.SX(ca.Sparsity.dense(sum(x.numel() for x in parts), 1))
-    k = 0
-    for x in parts:
-        m = x.numel()
-        col.nz[k:k + m] = x
-        k += m
-    return col
-
-
-def _pick(col: ca.SX, idx: Sequence[int] | np.ndarray) -> ca.SX:
-    """Entries ``idx`` of a column as a column: :func:`take`, read as nonzeros when the
-    column is dense (the same entries, without the row-and-column indexing: about half the
-    cost)."""
-    if col.size2() == 1 and col.numel() > 1 and col.is_dense():
-        return col.nz[np.asarray(idx, dtype=np.int64).tolist()]
-    return take(col, idx)
+                return take(col, eqs), True
+    return column([g.residuals[e] for e in eqs]), False
 
 
 def _split(col: ca.SX) -> list[ca.SX]:
@@ -608,7 +570,7 @@ def _check_free(exprs: list[ca.SX], x, z, p, t, what: str, extra: ca.SX | None =
     if not exprs:
         return
     inputs = [x, z, p, t] + ([extra] if extra is not None and extra.numel() else [])
-    f = ca.Function("check_free", inputs, [_column(exprs)], {"allow_free": True})
+    f = ca.Function("check_free", inputs, [column(exprs)], {"allow_free": True})
     if f.has_free():  # pragma: no cover - a compiler bug, never a user error
         free = [str(s) for s in f.free_sx()]
         raise ModelDefinitionError(f"internal: {what} still contain unresolved symbols "

@@ -38,7 +38,7 @@ from acausal.compiler.frontend.flat import (
     FlatWhen,
     _short,
 )
-from acausal.compiler.symbolic.linear import depends
+from acausal.compiler.symbolic.linear import column, depends
 from acausal.errors import ModelDefinitionError
 from acausal.math import rewrite_relations
 
@@ -100,7 +100,7 @@ class EventSystem:
         """Column of every discrete variable's value after one step (its held value where
         nothing assigns it), in the order of :attr:`discrete`."""
         if self._new_values is None:
-            return _column([v.symbol for v in self.discrete])
+            return column([v.symbol for v in self.discrete])
         return self._new_values[1]
 
     @property
@@ -139,10 +139,6 @@ def condition_name(c: FlatCondition) -> str:
     return f"{c.name} in {where}{src}"
 
 
-def _column(exprs: list[ca.SX]) -> ca.SX:
-    return ca.vertcat(*exprs) if exprs else ca.SX(0, 1)
-
-
 def _classify(flat: FlatSystem) -> tuple[list[FlatCondition], list[tuple[FlatCondition, float]],
                                          list[FlatCondition]]:
     """State, time and static conditions.
@@ -156,10 +152,10 @@ def _classify(flat: FlatSystem) -> tuple[list[FlatCondition], list[tuple[FlatCon
     if not conds:
         return [], [], []
     # top-level inputs vary in time (simulate(inputs=...)): relations on them are crossings
-    unknowns = _column([v.symbol for v in flat.variables] + [u.symbol for u in flat.inputs])
-    held = _column([v.symbol for v in flat.discrete] + list(flat.pre_symbols.values()) +
+    unknowns = column([v.symbol for v in flat.variables] + [u.symbol for u in flat.inputs])
+    held = column([v.symbol for v in flat.discrete] + list(flat.pre_symbols.values()) +
                    [f.symbol for f in flat.flags] + [c.symbol for c in conds])
-    crossing = _column([c.lhs - c.rhs for c in conds])
+    crossing = column([c.lhs - c.rhs for c in conds])
     on_unknowns = depends(crossing, unknowns)
     on_held = depends(crossing, held)
     on_time = depends(crossing, flat.time)
@@ -168,10 +164,10 @@ def _classify(flat: FlatSystem) -> tuple[list[FlatCondition], list[tuple[FlatCon
               if on_time[k] and not on_unknowns[k] and not on_held[k]]
     roots: dict[int, float] = {}
     if t_only:
-        g = _column([crossing[k] for k in t_only])
+        g = column([crossing[k] for k in t_only])
         slope = ca.jacobian(g, flat.time)
         affine = ~depends(slope, ca.vertcat(flat.time, unknowns))
-        p_syms = _column([q.symbol for q in flat.parameters])
+        p_syms = column([q.symbol for q in flat.parameters])
         p_vals = np.array([q.value for q in flat.parameters], float)
         f = ca.Function("time_roots", [p_syms, flat.time], [g, slope])
         g0, dg = (np.asarray(a, float).ravel() for a in f(p_vals, 0.0))
@@ -216,8 +212,8 @@ def extract_events(flat: FlatSystem) -> tuple[FlatSystem, EventSystem]:
     ev.state_conditions, ev.time_conditions = state, timed
     out = flat
     if static:
-        syms = _column([c.symbol for c in static])
-        lits = _column([_literal(c) for c in static])
+        syms = column([c.symbol for c in static])
+        lits = column([_literal(c) for c in static])
         out = _substituted(flat, syms, lits)
         ev.state_conditions = [_subst_condition(c, syms, lits) for c in state]
         ev.time_conditions = [(_subst_condition(c, syms, lits), t0) for c, t0 in timed]
@@ -316,8 +312,8 @@ def _substituted(flat: FlatSystem, syms: ca.SX, lits: ca.SX) -> FlatSystem:
     def fix(eqs: list[FlatEquation]) -> list[FlatEquation]:
         if not eqs:
             return eqs
-        lhs = ca.substitute(_column([e.lhs for e in eqs]), syms, lits)
-        rhs = ca.substitute(_column([e.rhs for e in eqs]), syms, lits)
+        lhs = ca.substitute(column([e.lhs for e in eqs]), syms, lits)
+        rhs = ca.substitute(column([e.rhs for e in eqs]), syms, lits)
         return [FlatEquation(a, b, e.component, e.source, e.cls, e.kind, e.label)
                 for a, b, e in zip(ca.vertsplit(lhs), ca.vertsplit(rhs), eqs)]
 
@@ -329,8 +325,8 @@ def _substituted(flat: FlatSystem, syms: ca.SX, lits: ca.SX) -> FlatSystem:
 def _check_flags_only_in_whens(flat: FlatSystem, ev: EventSystem) -> None:
     if not ev.flags:
         return
-    flags = _column([f.symbol for f in ev.flags])
-    cont = _column([e.lhs - e.rhs for e in flat.equations])
+    flags = column([f.symbol for f in ev.flags])
+    cont = column([e.lhs - e.rhs for e in flat.equations])
     used = depends(cont, flags) if cont.numel() else []
     for e, u in zip(flat.equations, used):
         if u:
@@ -359,9 +355,9 @@ def _build_step(flat: FlatSystem, ev: EventSystem, static: list[FlatCondition]) 
     unknowns and time, e.g. on discrete variables) are relations evaluated where they stand.
     """
     conds = ev.conditions + static
-    c_syms = _column([c.symbol for c in conds])
-    c_new = _column([_literal(c) for c in conds])
-    flags = _column([f.symbol for f in ev.flags])
+    c_syms = column([c.symbol for c in conds])
+    c_new = column([_literal(c) for c in conds])
+    flags = column([f.symbol for f in ev.flags])
     by_name = {v.name: v for v in ev.discrete}
     held = {n: ca.SX.sym(f"held({n})") for n in by_name}
     cont = {v.name: v.symbol for v in flat.variables}
@@ -369,17 +365,17 @@ def _build_step(flat: FlatSystem, ev: EventSystem, static: list[FlatCondition]) 
     if missing:
         raise ModelDefinitionError(f"pre({missing[0]}): {missing[0]} is not a variable of "
                                    f"{flat.name}")
-    pre_from = _column(list(ev.pre_symbols.values()))
-    pre_to = _column([held[n] if n in by_name else cont[n] for n in ev.pre_symbols])
-    d_syms = _column([v.symbol for v in ev.discrete])
-    h_syms = _column([held[v.name] for v in ev.discrete])
+    pre_from = column(list(ev.pre_symbols.values()))
+    pre_to = column([held[n] if n in by_name else cont[n] for n in ev.pre_symbols])
+    d_syms = column([v.symbol for v in ev.discrete])
+    h_syms = column([held[v.name] for v in ev.discrete])
 
     def now_value(expr: ca.SX) -> ca.SX:
         e = ca.substitute(ca.SX(expr), pre_from, pre_to)
         return ca.substitute(e, c_syms, c_new)
 
-    s_syms = _column([c.symbol for c in static])
-    s_lit = _column([_literal(c) for c in static])
+    s_syms = column([c.symbol for c in static])
+    s_lit = column([_literal(c) for c in static])
 
     def pre_value(expr: ca.SX) -> ca.SX:
         e = ca.substitute(ca.substitute(ca.SX(expr), s_syms, s_lit), pre_from, pre_to)
@@ -441,7 +437,7 @@ def _build_step(flat: FlatSystem, ev: EventSystem, static: list[FlatCondition]) 
     # what the reinits, terminates, asserts and firing conditions read of a discrete
     # variable is its new value of this step; then the held values are the parameter
     # entries themselves
-    new = _column([_new_value(ev, v) for v in ev.discrete])
+    new = column([_new_value(ev, v) for v in ev.discrete])
 
     def final(e: ca.SX) -> ca.SX:
         return ca.substitute(ca.substitute(e, d_syms, new), h_syms, d_syms)
@@ -453,7 +449,7 @@ def _build_step(flat: FlatSystem, ev: EventSystem, static: list[FlatCondition]) 
     ev.terminates = [(final(f), m) for f, m in ev.terminates]
     ev.asserts = [(final(c), m, lv) for c, m, lv in ev.asserts]
     ev.fires = [[final(f) for f in fs] for fs in ev.fires]
-    ev._new_values = (d_syms, _column([_new_value(ev, v) for v in ev.discrete]))
+    ev._new_values = (d_syms, column([_new_value(ev, v) for v in ev.discrete]))
 
 
 def _new_value(ev: EventSystem, v: FlatVariable) -> ca.SX:
@@ -505,8 +501,8 @@ def _sorted_assignments(ev: EventSystem, defs: dict[str, tuple[ca.SX, str]]
         expr, origin = defs[n]
         used = deps[n]
         if used:
-            expr = ca.substitute(expr, _column([sym(m) for m in used]),
-                                 _column([new[m] for m in used]))
+            expr = ca.substitute(expr, column([sym(m) for m in used]),
+                                 column([new[m] for m in used]))
         new[n] = expr
         out.append(DiscreteAssignment(ev.discrete[index[n]], expr, origin))
     return out

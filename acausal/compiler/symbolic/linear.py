@@ -54,6 +54,38 @@ def column(exprs: Sequence[ca.SX]) -> ca.SX:
     return ca.vertcat(*exprs)
 
 
+def stack(parts: Sequence[ca.SX]) -> ca.SX:
+    """``vertcat`` of columns, written into one dense column by slices of its nonzeros.
+
+    CasADi concatenates vertically by transposing every part, concatenating the rows and
+    transposing back: several copies of every entry and new patterns of the full length,
+    6 to 7 times the cost of one copy and more per entry the longer the column (0.1 s for
+    the 150k outputs of a ladder of 10^4 stages, 0.6 s at 10^6 entries). The entries are
+    the same nodes (so the functions built from them are the same); parts that are not
+    dense columns are concatenated by CasADi."""
+    parts = [x for x in parts if x.numel()]
+    if not parts:
+        return ca.SX(0, 1)
+    if len(parts) == 1 or not all(x.size2() == 1 and x.is_dense() for x in parts):
+        return ca.vertcat(*parts)
+    col = ca.SX(ca.Sparsity.dense(sum(x.numel() for x in parts), 1))
+    k = 0
+    for x in parts:
+        m = x.numel()
+        col.nz[k:k + m] = x
+        k += m
+    return col
+
+
+def _pick(col: ca.SX, idx: Sequence[int] | np.ndarray) -> ca.SX:
+    """Entries ``idx`` of a column as a column: :func:`take`, read as nonzeros when the
+    column is dense (the same entries, without the row-and-column indexing: about half the
+    cost)."""
+    if col.size2() == 1 and col.numel() > 1 and col.is_dense():
+        return col.nz[np.asarray(idx, dtype=np.int64).tolist()]
+    return take(col, idx)
+
+
 def take(col: ca.SX, idx) -> ca.SX:
     """Elements ``idx`` (a list or integer array) of the column ``col``, as a column.
 
