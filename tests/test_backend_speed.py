@@ -30,7 +30,7 @@ from acausal.compiler.frontend.flat import FlatVariable
 from acausal.compiler.pipeline import compile_structure
 from acausal.compiler.structure.bipartite import UNMATCHED
 from acausal.compiler.structure.matching import maximum_matching
-from acausal.compiler.symbolic.linear import stack, take
+from acausal.compiler.symbolic.linear import stack
 from acausal.errors import ModelDefinitionError
 from acausal.library.demos import RLC, MassSpringDamper, Pendulum
 from benchmarks.structural_scaling import ladder
@@ -228,11 +228,11 @@ def test_peel_drops_the_rows_of_the_definition(seed: int):
     assert _peel(linear, cat) == _peel_reference(linear, cat)
 
 
-def test_stack_and_take_are_casadis_vertcat_and_indexing():
+def test_stack_is_casadis_vertcat():
     """The column written by slices of its nonzeros holds the very entries of ``vertcat``
     (the same nodes, compared at depth 0), with the same pattern; a part that is not a
-    dense column (a structural zero) is left to CasADi. Picking entries as nonzeros gives
-    those of row indexing, for a 1 x 1 column too."""
+    dense column (a structural zero) is left to CasADi. (``take``, which reads dense
+    columns by their nonzeros, is tested in test_structural_front_speed.py.)"""
     a, b = ca.SX.sym("a", 4), ca.SX.sym("b", 3)
     parts = [a * 2 + b[0], ca.SX(0, 1), ca.sin(b), a[1:3]]
     got, want = stack(parts), ca.vertcat(*parts)
@@ -242,10 +242,3 @@ def test_stack_and_take_are_casadis_vertcat_and_indexing():
     assert got.sparsity() == ca.vertcat(*sparse).sparsity()
     assert stack([]).shape == (0, 1)
     assert ca.is_equal(stack([b]), b, 0)
-    col = stack(parts)
-    for idx in ([], [3], [5, 0, 5, 2], list(range(col.numel()))[::-1]):
-        got = take(col, idx)
-        want = col[idx, 0]
-        assert got.shape == want.shape and ca.is_equal(got, want, 0)
-    one = ca.SX.sym("s")
-    assert take(one, [0, 0]).shape == (2, 1)

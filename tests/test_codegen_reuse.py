@@ -18,6 +18,7 @@ import pytest
 
 import acausal
 from acausal.compiler.backend.codegen import (
+    _alias_unknowns,
     _check_free,
     _colour_classes,
     _residual_column,
@@ -116,20 +117,23 @@ def test_symbols_come_from_the_alias_column_only_while_they_are_its_unknowns():
     """The graph's symbols are taken from alias elimination's column of its unknowns when
     the graph's first variables are exactly those unknowns (the ones index reduction adds
     appended), and concatenated otherwise: a replaced symbol or a stale column."""
+    def _column_of(g):   # as generate_problem calls it
+        return _symbol_column(g, _alias_unknowns(g))
+
     a, b, c = (ca.SX.sym(n) for n in "abc")
     calls: list[int] = []
     column = ca.vertcat(a, b)
     red = types.SimpleNamespace(variables=[types.SimpleNamespace(symbol=a),
                                            types.SimpleNamespace(symbol=b)],
                                 unknown_vector=lambda: calls.append(1) or column)
-    got = _symbol_column(types.SimpleNamespace(symbols=[a, b, c], reduced=red))
+    got = _column_of(types.SimpleNamespace(symbols=[a, b, c], reduced=red))
     assert calls == [1] and ca.is_equal(got, ca.vertcat(a, b, c))
-    got = _symbol_column(types.SimpleNamespace(symbols=[a, c], reduced=red))
+    got = _column_of(types.SimpleNamespace(symbols=[a, c], reduced=red))
     assert calls == [1] and ca.is_equal(got, ca.vertcat(a, c))
     column = ca.vertcat(a)   # stale: another length than the unknowns
-    got = _symbol_column(types.SimpleNamespace(symbols=[a, b], reduced=red))
+    got = _column_of(types.SimpleNamespace(symbols=[a, b], reduced=red))
     assert calls == [1, 1] and ca.is_equal(got, ca.vertcat(a, b))
-    assert _symbol_column(types.SimpleNamespace(symbols=[a, b])).shape == (2, 1)
+    assert _column_of(types.SimpleNamespace(symbols=[a, b])).shape == (2, 1)
 
 
 def test_check_free_names_a_symbol_left_unresolved():

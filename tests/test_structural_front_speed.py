@@ -208,7 +208,8 @@ def test_assigning_an_eliminated_expression_rebuilds_the_column():
     assert vals == {"a": 2.0, "b": -0.5, "c": 6.0}
     e = Eliminated(red.eliminated["c"].variable, 5 * k, "parameter")
     assert e.from_column is False and float(ca.evalf(ca.substitute(e.expr, k, 2))) == 10.0
-    assert "5" in repr(e) or "k" in repr(e)
+    assert repr(e) == (f"Eliminated(variable={e.variable!r}, expr={5 * k!r}, "
+                       "kind='parameter', equation=None)")
 
 
 # --- the graph's coefficient column -----------------------------------------------------

@@ -128,14 +128,15 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
              else ca.SX(0, 1))
     # the parts travel as columns, each one object through the substitution: a Python list
     # of CasADi scalars costs a conversion per element each way (seconds at 10^5 outputs)
-    assigned_vars = [v for _, v in assignments]
-    if assignments and max(assigned_vars) < s.n_vars and (not ode or max(ode) < s.n_vars):
+    if assignments:
         # Only what the substitution changes goes through it: the assigned symbols (which
         # come back as their resolved definitions) and the expressions. The variables'
         # outputs are then their symbols with the assigned ones replaced, the derivatives
         # of the states taken from them: the same entries as substituting every output,
         # without the states and parameters passing through the substitution's function
-        # (most of its cost is building that function, per output).
+        # (most of its cost is building that function, per output). (Assigned variables
+        # and derivatives are variables of the structure: indices below ``s.n_vars``.)
+        assigned_vars = [v for _, v in assignments]
         asg = take(sym_col, assigned_vars)
         asg_c, alg_c, el_c, init_c, ev_c = substitute_forward(
             [asg], [assigned_defs],
@@ -145,12 +146,9 @@ def generate_problem(cs: CausalSystem) -> DAEProblem:
         ode_c = take(vars_c, ode) if ode else ca.SX(0, 1)
         out_c = stack([vars_c, el_c, p_out])
     else:
-        out_col = stack([all_syms, eliminated, p_out])
-        exprs = [take(sym_col, ode) if ode else ca.SX(0, 1), _residual_column(g, alg),
-                 out_col, column(init_res), column(ev_exprs)]
-        if assignments and sum(e.numel() for e in exprs):
-            exprs = substitute_forward([take(sym_col, assigned_vars)], [assigned_defs], exprs)
-        ode_c, alg_c, out_c, init_c, ev_c = exprs
+        ode_c = take(sym_col, ode) if ode else ca.SX(0, 1)
+        alg_c, init_c, ev_c = _residual_column(g, alg), column(init_res), column(ev_exprs)
+        out_c = stack([all_syms, eliminated, p_out])
     ev_e = _split(ev_c)
     outputs = ScalarOutputs(zip(out_names + [name for name, _, _ in added], _split(out_c)))
     if len(outputs) == out_c.numel():  # else a name given twice: DAEProblem checks
@@ -395,13 +393,13 @@ def _alias_unknowns(g: SymbolicGraph) -> ca.SX | None:
     return None
 
 
-def _symbol_column(g: SymbolicGraph, unknowns: ca.SX | None | bool = False) -> ca.SX:
+def _symbol_column(g: SymbolicGraph, unknowns: ca.SX | None) -> ca.SX:
     """Every variable's symbol of ``g`` as one column: the column alias elimination kept of
     its unknowns (:func:`_alias_unknowns`, where it has one) for the variables that are
     still its variables, in its order (those added by index reduction after them
     concatenated), else a concatenation of all. ``unknowns``: :func:`_alias_unknowns` of
-    ``g`` when the caller has it (False: not looked up yet)."""
-    col = _alias_unknowns(g) if unknowns is False else unknowns
+    ``g`` (the caller reads its size too)."""
+    col = unknowns
     if col is not None:
         n = col.numel()
         return col if n == len(g.symbols) else stack([col, column(g.symbols[n:])])

@@ -153,8 +153,8 @@ class LinearInfo:
     dep_indptr[k+1]]`` (none: a constant or parameter expression). ``offset`` is the residual
     at zero unknowns, with ``offset_is_const``/``offset_value``/``offset_time`` likewise.
 
-    The offsets are worked out when one of them is first read (from ``residuals``,
-    ``unknowns`` and ``t`` given instead of them): alias elimination reads them, the graph
+    The offsets are worked out when one of them is first read (from the ``residuals``,
+    ``unknowns`` and ``t`` the analysis was of): alias elimination reads them, the graph
     does not, and at 10^5 equations they are a substitution, two functions and a dependency
     sweep of the whole system.
 
@@ -165,12 +165,8 @@ class LinearInfo:
 
     def __init__(self, indptr: np.ndarray, cols: np.ndarray, coef_vec: ca.SX,
                  coef_is_const: np.ndarray, coef_value: np.ndarray, dep_indptr: np.ndarray,
-                 dep_cols: np.ndarray, coef_time: np.ndarray,
-                 offset: ca.SX | None = None, offset_is_const: np.ndarray | None = None,
-                 offset_value: np.ndarray | None = None,
-                 offset_time: np.ndarray | None = None, *,
-                 residuals: ca.SX | None = None, unknowns: ca.SX | None = None,
-                 t: ca.SX | None = None) -> None:
+                 dep_cols: np.ndarray, coef_time: np.ndarray, *, residuals: ca.SX,
+                 unknowns: ca.SX, t: ca.SX) -> None:
         self.indptr = indptr
         self.cols = cols
         self.coef_vec = coef_vec
@@ -179,14 +175,6 @@ class LinearInfo:
         self.dep_indptr = dep_indptr
         self.dep_cols = dep_cols
         self.coef_time = coef_time
-        if offset is not None:
-            if offset_is_const is None or offset_value is None or offset_time is None:
-                raise ValueError("LinearInfo: an offset needs its offset_is_const, "
-                                 "offset_value and offset_time")
-            self.__dict__["_offsets"] = (offset, offset_is_const, offset_value, offset_time)
-        elif residuals is None or unknowns is None or t is None:
-            raise ValueError("LinearInfo: give the offsets or the residuals, unknowns and t "
-                             "they are computed from")
         self._source = (residuals, unknowns, t)
 
     @cached_property
